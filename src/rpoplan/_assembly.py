@@ -1,0 +1,143 @@
+"""Assembly of the MM_CW_TGT linear system ``s_c = A s0 + B dv``.
+
+Follows Dannemiller (2011), "General Pattern" (with item 6 corrected, see
+docs/errata.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._scenario import AXES, Scenario
+from .dynamics import cw_stm
+
+__all__ = ["LinearSystem", "assemble"]
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """The linear system ``s_c = A · s0 + B · dv`` of a scenario (Dannemiller eq. 7).
+
+    Attributes
+    ----------
+    A : ndarray, shape (n, 6)
+        Effect of the initial state ``s(t0−)`` on the constraints.
+    B : ndarray, shape (n, m)
+        Effect of the selected burn components on the constraints.
+    s_c : ndarray, shape (n,)
+        Constraint right-hand sides (0 for elevation rows).
+    row_labels : tuple of str
+        Constraint labels, e.g. ``z@NSR``.
+    col_labels : tuple of str
+        Burn-component labels, e.g. ``NSR.x``.
+    col_burn : ndarray of int, shape (m,)
+        Index of the burn of each column.
+    col_axis : ndarray of int, shape (m,)
+        Axis (0, 1, 2) of each column.
+    scenario : Scenario
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    s_c: np.ndarray
+    row_labels: tuple[str, ...]
+    col_labels: tuple[str, ...]
+    col_burn: np.ndarray
+    col_axis: np.ndarray
+    scenario: Scenario
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(number of constraints, number of burn components)."""
+        return self.B.shape
+
+    @property
+    def is_square(self) -> bool:
+        return self.B.shape[0] == self.B.shape[1]
+
+    def rhs(self, s0=None) -> np.ndarray:
+        """``s_c − A s0``: what the burns must supply (``s0`` defaults to the scenario's)."""
+        s0 = self.scenario.s0 if s0 is None else np.asarray(s0, dtype=float)
+        return self.s_c - self.A @ s0
+
+    def residual(self, dv, s0=None) -> np.ndarray:
+        """``A s0 + B dv − s_c`` for a component vector ``dv`` (shape (m,))."""
+        return self.B @ np.asarray(dv, dtype=float) - self.rhs(s0)
+
+    def dv_vectors(self, dv) -> np.ndarray:
+        """Scatter a component vector into per-burn Δv vectors, shape (n_burns, 3)."""
+        out = np.zeros((len(self.scenario.burns), 3))
+        out[self.col_burn, self.col_axis] = np.asarray(dv, dtype=float)
+        return out
+
+    def table(self, which: str = "B", scale: float = 1e-4, decimals: int = 4) -> str:
+        """Labelled text table of ``A`` or ``B`` times ``scale`` (the paper prints ×10⁻⁴)."""
+        M = {"A": self.A, "B": self.B}[which] * scale
+        cols = list(self.col_labels) if which == "B" else ["x", "y", "z", "xdot", "ydot", "zdot"]
+        w = max(10, decimals + 6, *(len(c) + 1 for c in cols))
+        lw = max(len(r) for r in self.row_labels) + 1
+        lines = [" " * lw + "".join(c.rjust(w) for c in cols)]
+        for lab, row in zip(self.row_labels, M):
+            lines.append(lab.ljust(lw) + "".join(f"{v:{w}.{decimals}f}" for v in row))
+        return "\n".join(lines)
+
+
+def assemble(scenario: Scenario) -> LinearSystem:
+    """Form ``s_c = A s0 + B dv`` for a scenario (Dannemiller, General Pattern).
+
+    Row i belongs to constraint i, a linear functional ``c_i`` on the
+    post-event state at ``t_i``; column j to component ``a_j`` of the burn at
+    ``t_j``::
+
+        A[i, :] = c_i · C(t_i − t0)                                  (item 5)
+        B[i, j] = c_i · C(t_i − t_j)[:, 3 + a_j]   if t_j ≤ t_i,  else 0  (item 6)
+
+    ``t_j ≤ t_i`` includes equality: a constraint at a burn's time applies to
+    the post-burn state (C(0) = I, so the burn adds its Δv directly).
+    Acceleration rows use ``c_i = PVA`` row (eq. 10–11), elevation rows the
+    form of :func:`rpoplan._scenario.elevation_row` (eq. 15).
+
+    All transition matrices are computed in one vectorised call.
+    """
+    sc = scenario
+    cons = sc.constraints
+    n = len(cons)
+    col_burn, col_axis, col_labels = [], [], []
+    for k, b in enumerate(sc.burns):
+        for a in b.components:
+            col_burn.append(k)
+            col_axis.append(a)
+            col_labels.append(f"{b.name}.{AXES[a]}")
+    m = len(col_labels)
+    col_burn_a = np.array(col_burn, dtype=int)
+    col_axis_a = np.array(col_axis, dtype=int)
+    if n == 0:
+        A = np.zeros((0, 6))
+        B = np.zeros((0, m))
+    else:
+        rows = np.array([c.row for c in cons])  # (n, 6)
+        tc = np.array([c.time for c in cons])
+        A = np.einsum("ij,ijk->ik", rows, cw_stm(sc.omega, tc - sc.t0))
+        B = np.zeros((n, m))
+        if m:
+            tb = np.array([b.time for b in sc.burns])
+            dt = tc[:, None] - tb[None, :]  # (n, n_burns)
+            phi = cw_stm(sc.omega, np.where(dt >= 0, dt, 0.0))  # (n, n_burns, 6, 6)
+            eff = np.einsum("ij,ibjk->ibk", rows, phi[..., 3:6])  # c_i · C(t_i − t_b)[:, 3:6]
+            eff[dt < 0] = 0.0  # later burns cannot affect earlier constraints
+            B = eff[:, col_burn_a, col_axis_a]
+    s_c = np.array([c.value for c in cons], dtype=float)
+    for arr in (A, B, s_c):
+        arr.setflags(write=False)
+    return LinearSystem(
+        A=A,
+        B=B,
+        s_c=s_c,
+        row_labels=tuple(c.label for c in cons),
+        col_labels=tuple(col_labels),
+        col_burn=col_burn_a,
+        col_axis=col_axis_a,
+        scenario=sc,
+    )

@@ -1,0 +1,167 @@
+"""Exception hierarchy of rpoplan.
+
+Every error rpoplan raises derives from :class:`RpoplanError`; each subclass
+also inherits the builtin exception a Python user would expect to catch
+(``ValueError`` for bad input, ``ImportError`` for a missing back-end), so
+``except ValueError`` keeps working.  Messages name the field, the offending
+value and the fix.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = [
+    "RpoplanError",
+    "ScenarioError",
+    "NotSquareError",
+    "UncontrollableError",
+    "SolverError",
+    "SolverNotFound",
+    "InfeasibleError",
+    "ConvergenceError",
+    "suggest",
+]
+
+
+class RpoplanError(Exception):
+    """Root of every error raised by rpoplan."""
+
+
+class ScenarioError(RpoplanError, ValueError):
+    """A scenario (file or object) is malformed.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and how to fix it.
+    field : str, optional
+        Dotted path of the offending field, e.g. ``burn[2].components``.
+    source : str, optional
+        File the scenario came from.
+    """
+
+    def __init__(self, message: str, *, field: str | None = None, source: str | None = None):
+        self.field = field
+        self.source = source
+        self.message = message
+        super().__init__(self._render())
+
+    def _render(self) -> str:
+        where = ""
+        if self.source:
+            where += f"{self.source}: "
+        if self.field:
+            where += f"{self.field}: "
+        return where + self.message
+
+    def with_source(self, source: str) -> "ScenarioError":
+        """Return a copy of this error that names the file it came from."""
+        return ScenarioError(self.message, field=self.field, source=source)
+
+
+class NotSquareError(RpoplanError, ValueError):
+    """The exact method needs as many burn components as constraints."""
+
+    def __init__(self, n_constraints: int, n_components: int):
+        self.n_constraints = n_constraints
+        self.n_components = n_components
+        if n_components > n_constraints:
+            hint = (
+                "the plan is over-actuated: use a least-fuel method "
+                "(--method min-fuel, rpoplan.solve_convex) or remove burn components"
+            )
+        else:
+            hint = "the plan is under-actuated: add burn components or remove constraints"
+        super().__init__(
+            f"exact targeting needs a square system, but the scenario has "
+            f"{n_constraints} constraint(s) and {n_components} burn component(s); {hint}"
+        )
+
+
+class UncontrollableError(RpoplanError, ValueError):
+    """The constraints cannot be met by the selected burn components.
+
+    Attributes
+    ----------
+    condition_number : float
+        2-norm condition number of ``B``.
+    conflicting_constraints : list of list of str
+        Groups of constraint labels spanning the left null space of ``B``:
+        each group cannot be met independently by the burns.
+    idle_components : list of str
+        Burn components whose column of ``B`` is (numerically) zero.
+    """
+
+    def __init__(
+        self,
+        condition_number: float,
+        conflicting_constraints: list[list[str]],
+        idle_components: list[str],
+    ):
+        self.condition_number = condition_number
+        self.conflicting_constraints = conflicting_constraints
+        self.idle_components = idle_components
+        parts = [f"the scenario is uncontrollable: B has condition number {condition_number:.3g}"]
+        if conflicting_constraints:
+            groups = "; ".join("{" + ", ".join(g) + "}" for g in conflicting_constraints)
+            parts.append(f"these constraints cannot be met together: {groups}")
+        if idle_components:
+            parts.append("these burn components affect no constraint: " + ", ".join(idle_components))
+        parts.append("change burn components, burn times or constraints so each constraint is reachable")
+        super().__init__("; ".join(parts))
+
+
+class SolverError(RpoplanError, RuntimeError):
+    """A numerical back-end did not return an optimal solution.
+
+    Attributes
+    ----------
+    solver : str
+        Back-end name.
+    status : str
+        The back-end's own status string.
+    """
+
+    def __init__(self, message: str, *, solver: str | None = None, status: str | None = None):
+        self.solver = solver
+        self.status = status
+        super().__init__(message)
+
+
+class InfeasibleError(SolverError, ValueError):
+    """The back-end reports the problem infeasible."""
+
+
+class SolverNotFound(RpoplanError, ImportError):
+    """A requested back-end is not installed or unknown."""
+
+    def __init__(self, name: str, available: Iterable[str], install_hint: str | None = None):
+        self.name = name
+        self.available = sorted(available)
+        hint = install_hint or "pip install 'rpoplan[solvers]'"
+        super().__init__(
+            f"solver {name!r} is not available; installed: {', '.join(self.available) or 'none'}"
+            f" (to get more: {hint})"
+        )
+
+
+class ConvergenceError(RpoplanError, RuntimeError):
+    """An iterative method did not converge.
+
+    Attributes
+    ----------
+    history : list
+        Whatever the method recorded per iteration (e.g. residual norms).
+    """
+
+    def __init__(self, message: str, history: list | None = None):
+        self.history = list(history or [])
+        super().__init__(message)
+
+
+def suggest(name: str, valid: Iterable[str]) -> str:
+    """Return ``" (did you mean 'x'?)"`` for the closest valid name, or ``""``."""
+    match = difflib.get_close_matches(name, list(valid), n=1, cutoff=0.5)
+    return f" (did you mean {match[0]!r}?)" if match else ""

@@ -1,0 +1,185 @@
+"""Exact MM_CW_TGT targeting: the square solve of Dannemiller eq. (8) and precomputed gains."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from ._assembly import LinearSystem, assemble
+from ._errors import NotSquareError, ScenarioError, UncontrollableError
+from ._plan import Plan, make_plan
+from ._scenario import Scenario
+
+__all__ = ["solve_exact", "controllability", "ExactGains", "precompute_gains", "DEFAULT_MAX_CONDITION"]
+
+#: Largest condition number of the row-normalised B accepted as controllable.
+#: Double precision leaves ~16 digits; at 1e10 the solve still carries ~6.
+DEFAULT_MAX_CONDITION = 1e10
+
+
+def _as_system(obj) -> LinearSystem:
+    if isinstance(obj, LinearSystem):
+        return obj
+    if isinstance(obj, Scenario):
+        return assemble(obj)
+    raise TypeError(f"expected a Scenario or LinearSystem, got {type(obj).__name__}")
+
+
+@dataclass(frozen=True)
+class Controllability:
+    """Singular-value diagnosis of B.
+
+    ``B`` is row-normalised first (each row divided by its 2-norm) so that the
+    condition number does not depend on the units of the constraints
+    (length, length/s, length/s², angle).
+    """
+
+    condition_number: float
+    singular_values: np.ndarray
+    conflicting_constraints: list[list[str]]
+    idle_components: list[str]
+
+    @property
+    def controllable(self) -> bool:
+        return not self.conflicting_constraints and not self.idle_components
+
+
+def controllability(system: LinearSystem, max_condition: float = DEFAULT_MAX_CONDITION) -> Controllability:
+    """Diagnose whether the square system can be solved.
+
+    The left singular vectors of B whose singular values fall below
+    ``σ_max / max_condition`` span combinations of constraints that no burn
+    can change independently; the constraints with weight in each such vector
+    are reported as a group.  Columns of B that are numerically zero are burn
+    components that affect no constraint.
+    """
+    B = np.asarray(system.B)
+    n, m = B.shape
+    if n == 0 or m == 0:
+        return Controllability(np.inf, np.zeros(0), [list(system.row_labels)], list(system.col_labels))
+    norms = np.linalg.norm(B, axis=1)
+    Bn = B / np.where(norms > 0, norms, 1.0)[:, None]
+    U, s, _ = np.linalg.svd(Bn)
+    smax = s[0] if s.size else 0.0
+    cond = np.inf if s[-1] == 0 or smax == 0 else float(smax / s[-1])
+    groups: list[list[str]] = []
+    if cond > max_condition:
+        for k in np.nonzero(s <= smax / max_condition)[0]:
+            u = U[:, k]
+            w = np.abs(u) / np.abs(u).max()
+            groups.append([system.row_labels[i] for i in np.nonzero(w > 1e-3)[0]])
+        # Rows that are identically zero are unreachable on their own.
+        for i in np.nonzero(norms == 0)[0]:
+            if [system.row_labels[i]] not in groups:
+                groups.append([system.row_labels[i]])
+    col_norm = np.linalg.norm(Bn, axis=0)
+    idle = [system.col_labels[j] for j in np.nonzero(col_norm <= 1e-12 * max(col_norm.max(), 1e-300))[0]]
+    return Controllability(cond, s, groups, idle)
+
+
+def _check_square(system: LinearSystem, max_condition: float) -> Controllability:
+    n, m = system.shape
+    if n == 0:
+        raise ScenarioError("the scenario has no constraints; add [[constraint]] tables", field="constraint")
+    if m == 0:
+        raise ScenarioError("the scenario has no burns; add [[burn]] tables", field="burn")
+    if n != m:
+        raise NotSquareError(n, m)
+    diag = controllability(system, max_condition)
+    if diag.condition_number > max_condition or diag.idle_components:
+        raise UncontrollableError(diag.condition_number, diag.conflicting_constraints, diag.idle_components)
+    return diag
+
+
+def solve_exact(scenario, *, max_condition: float = DEFAULT_MAX_CONDITION) -> Plan:
+    """Solve a square MM_CW_TGT system exactly (Dannemiller eq. 8).
+
+    ``dv = B⁻¹ (s_c − A s0)``, computed by an LU solve (never an explicit inverse).
+
+    Parameters
+    ----------
+    scenario : Scenario or LinearSystem
+    max_condition : float
+        Largest accepted condition number of the row-normalised B.
+
+    Raises
+    ------
+    NotSquareError
+        The numbers of constraints and burn components differ.
+    UncontrollableError
+        B is singular or ill-conditioned; the error names the constraints that
+        cannot be met together and the components that affect nothing.
+    """
+    system = _as_system(scenario)
+    diag = _check_square(system, max_condition)
+    dv = np.linalg.solve(system.B, system.rhs())
+    return make_plan(system, dv, "exact", info={"condition_number": diag.condition_number})
+
+
+@dataclass(frozen=True)
+class ExactGains:
+    """Precomputed gains: ``dv = G · s0 + d`` for any initial state.
+
+    B does not depend on the initial state (Dannemiller, Introduction), so
+    ``G = −B⁻¹ A`` and ``d = B⁻¹ s_c`` are formed once and a batch of initial
+    states costs one matrix product.
+
+    Attributes
+    ----------
+    G : ndarray, shape (m, 6)
+    d : ndarray, shape (m,)
+    system : LinearSystem
+    """
+
+    G: np.ndarray
+    d: np.ndarray
+    system: LinearSystem
+
+    @classmethod
+    def from_system(cls, scenario, *, max_condition: float = DEFAULT_MAX_CONDITION) -> "ExactGains":
+        system = _as_system(scenario)
+        _check_square(system, max_condition)
+        lu = scipy.linalg.lu_factor(system.B)
+        G = -scipy.linalg.lu_solve(lu, system.A)
+        d = scipy.linalg.lu_solve(lu, system.s_c)
+        G.setflags(write=False)
+        d.setflags(write=False)
+        return cls(G=G, d=d, system=system)
+
+    def solve(self, s0, out: np.ndarray | None = None) -> np.ndarray:
+        """Burn components for a batch of initial states.
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,) or (n, 6)
+        out : ndarray, shape (n, m), optional
+            Preallocated output.
+
+        Returns
+        -------
+        ndarray, shape (m,) or (n, m), ordered as ``system.col_labels``.
+        """
+        X = np.asarray(s0, dtype=float)
+        if X.shape[-1] != 6 or X.ndim > 2:
+            raise ScenarioError(f"initial states must have shape (6,) or (n, 6), got {X.shape}", field="s0")
+        res = np.matmul(X, self.G.T, out=out)
+        res += self.d
+        return res
+
+    def dv_vectors(self, s0) -> np.ndarray:
+        """Per-burn Δv vectors for a batch, shape (n, n_burns, 3)."""
+        comp = np.atleast_2d(self.solve(s0))
+        out = np.zeros((comp.shape[0], len(self.system.scenario.burns), 3))
+        out[:, self.system.col_burn, self.system.col_axis] = comp
+        return out
+
+    def total_dv(self, s0) -> np.ndarray:
+        """Σ ‖Δv_k‖ per initial state, shape (n,)."""
+        return np.linalg.norm(self.dv_vectors(s0), axis=2).sum(axis=1)
+
+
+def precompute_gains(scenario, *, max_condition: float = DEFAULT_MAX_CONDITION) -> ExactGains:
+    """Shorthand for :meth:`ExactGains.from_system`."""
+    return ExactGains.from_system(scenario, max_condition=max_condition)

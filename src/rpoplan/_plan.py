@@ -1,0 +1,175 @@
+"""Plan results: burns, constraint residuals and the CW trajectory."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ._assembly import LinearSystem
+from ._scenario import Scenario
+from .dynamics import propagate
+
+__all__ = ["BurnResult", "ConstraintResult", "Trajectory", "Plan", "make_plan"]
+
+
+@dataclass(frozen=True)
+class BurnResult:
+    """One burn of a plan: Δv in the scenario's length unit per second."""
+
+    name: str
+    time: float
+    dv: np.ndarray
+    magnitude: float
+
+
+@dataclass(frozen=True)
+class ConstraintResult:
+    """A constraint's target, the value the propagated plan achieves, and their difference."""
+
+    label: str
+    target: float
+    achieved: float
+    residual: float
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """CW states on a time grid: ``states[k]`` is ``s(times[k])`` (post-burn at burn times)."""
+
+    times: np.ndarray
+    states: np.ndarray
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A burn plan and its check against every constraint.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    system : LinearSystem
+        The MM_CW_TGT system the plan was solved from.
+    method : str
+        ``exact``, ``cvxpy``, ``min-fuel``, …
+    dv : ndarray, shape (m,)
+        Solved burn components, ordered as ``system.col_labels``.
+    burns : tuple of BurnResult
+    constraints : tuple of ConstraintResult
+        Achieved values come from propagating the plan through the CW
+        transition matrices burn by burn (eq. 1), not from ``A s0 + B dv``,
+        so they check the assembly too.
+    objective, solver, status : optional
+        Set by the optimisation methods.
+    info : dict
+        Method-specific extras (e.g. the cvxpy problem, primer vector).
+    """
+
+    scenario: Scenario
+    system: LinearSystem
+    method: str
+    dv: np.ndarray
+    burns: tuple[BurnResult, ...]
+    constraints: tuple[ConstraintResult, ...]
+    objective: float | None = None
+    solver: str | None = None
+    status: str | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def total_dv(self) -> float:
+        """Σ ‖Δv_k‖₂ over the burns (length unit / s)."""
+        return float(sum(b.magnitude for b in self.burns))
+
+    @property
+    def max_residual(self) -> float:
+        """Largest |achieved − target| over the constraints (each in its own unit)."""
+        return max((abs(c.residual) for c in self.constraints), default=0.0)
+
+    def residuals(self) -> np.ndarray:
+        """Residuals of the linear system ``A s0 + B dv − s_c`` (row units)."""
+        return self.system.residual(self.dv)
+
+    def trajectory(self, n: int = 400, times=None, t_end: float | None = None) -> Trajectory:
+        """Propagate the plan on a time grid.
+
+        Parameters
+        ----------
+        n : int
+            Number of evenly spaced samples from t0 to ``t_end`` when ``times`` is not given.
+        times : array_like, optional
+            Explicit sample times (≥ t0).
+        t_end : float, optional
+            End of the grid; default the last burn or constraint time.
+        """
+        sc = self.scenario
+        if times is None:
+            last = max([sc.t0] + [b.time for b in sc.burns] + [c.time for c in sc.constraints])
+            t_end = last if t_end is None else t_end
+            times = np.linspace(sc.t0, t_end, max(int(n), 2))
+            # Include the burn epochs so the kinks are drawn where they are.
+            times = np.unique(np.concatenate([times, [b.time for b in sc.burns]]))
+        times = np.asarray(times, dtype=float)
+        states = propagate(sc.omega, sc.t0, sc.s0, times, [b.time for b in self.burns], [b.dv for b in self.burns])
+        return Trajectory(times=times, states=states)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (the schema of ``rpoplan solve --json``)."""
+        d: dict[str, Any] = {
+            "name": self.scenario.name,
+            "length_unit": self.scenario.length_unit,
+            "method": self.method,
+            "burns": [
+                {"name": b.name, "time": b.time, "dv": [float(v) for v in b.dv], "magnitude": b.magnitude}
+                for b in self.burns
+            ],
+            "total_dv": self.total_dv,
+            "constraints": [
+                {"label": c.label, "target": c.target, "achieved": c.achieved, "residual": c.residual}
+                for c in self.constraints
+            ],
+        }
+        if self.objective is not None:
+            d["objective"] = self.objective
+        if self.solver is not None:
+            d["solver"] = self.solver
+        if self.status is not None:
+            d["status"] = self.status
+        for k, v in self.info.items():
+            if isinstance(v, (int, float, str, bool)) or v is None:
+                d[k] = v
+        return d
+
+    def plot(self, path=None, **kwargs):
+        """Draw the plan (see :mod:`rpoplan.plotting`)."""
+        from . import plotting
+
+        return plotting.plot_plan(self, path, **kwargs)
+
+
+def make_plan(system: LinearSystem, dv, method: str, **extra) -> Plan:
+    """Build a :class:`Plan` from solved components, checking every constraint by propagation."""
+    sc = system.scenario
+    dv = np.asarray(dv, dtype=float).reshape(-1)
+    vecs = system.dv_vectors(dv)
+    burns = tuple(
+        BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=float(np.linalg.norm(vecs[k])))
+        for k, b in enumerate(sc.burns)
+    )
+    results = []
+    if sc.constraints:
+        tc = np.array([c.time for c in sc.constraints])
+        states = propagate(sc.omega, sc.t0, sc.s0, tc, [b.time for b in sc.burns], list(vecs))
+        for c, s in zip(sc.constraints, states):
+            ach = c.achieved(s)
+            res = ach - c.target
+            if c.key == "elevation_deg":
+                res = (res + 90.0) % 180.0 - 90.0
+            elif c.key == "elevation":
+                res = (res + math.pi / 2) % math.pi - math.pi / 2
+            results.append(ConstraintResult(label=c.label, target=c.target, achieved=float(ach), residual=float(res)))
+    for arr in [dv] + [b.dv for b in burns]:
+        arr.setflags(write=False)
+    return Plan(scenario=sc, system=system, method=method, dv=dv, burns=burns, constraints=tuple(results), **extra)

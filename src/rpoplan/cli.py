@@ -1,0 +1,162 @@
+"""The ``rpoplan`` command line.
+
+The only module that parses arguments; it holds no mathematics.  Subcommands
+other than ``solve``/``problems`` live in their own modules, imported only when
+called, so ``rpoplan solve --method exact`` never imports cvxpy.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+from pathlib import Path
+
+#: subcommand → module with ``configure(parser)`` and ``run(args) -> int``.
+_SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "glideslope": ("rpoplan.glideslope._cli", "compare the RPOP glideslope and optimal fixed-direction laws"),
+}
+
+_EPILOG_SOLVE = """examples:
+  rpoplan solve problems/dannemiller-numerical-example.toml
+  rpoplan solve problems/dannemiller-numerical-example.toml --json
+"""
+
+_METHODS = ("exact", "cvxpy", "min-fuel", "min-fuel-l1", "min-energy")
+
+
+def _problems_dir() -> Path | None:
+    """The bundled problems/ folder (source checkout or installed share dir)."""
+    here = Path(__file__).resolve()
+    for cand in (here.parents[2] / "problems", Path(sys.prefix) / "share" / "rpoplan" / "problems"):
+        if cand.is_dir():
+            return cand
+    return None
+
+
+def _fmt(v: float, width: int = 11, prec: int = 4) -> str:
+    return f"{v:{width}.{prec}f}"
+
+
+def print_plan(plan, out=sys.stdout) -> None:
+    """Readable table of burns, total Δv and constraint residuals."""
+    u = plan.scenario.length_unit
+    w = max([len(b.name) for b in plan.burns] + [4])
+    print(f"{plan.scenario.name}  [method: {plan.method}" + (f", solver: {plan.solver}" if plan.solver else "") + "]", file=out)
+    print(f"\n{'burn'.ljust(w)} {'time [s]':>11} {'dvx':>11} {'dvy':>11} {'dvz':>11} {'|dv|':>11}   [{u}/s]", file=out)
+    for b in plan.burns:
+        print(
+            f"{b.name.ljust(w)} {b.time:11.2f} {_fmt(b.dv[0])} {_fmt(b.dv[1])} {_fmt(b.dv[2])} {_fmt(b.magnitude)}",
+            file=out,
+        )
+    print(f"{'total'.ljust(w)} {'':11} {'':11} {'':11} {'':11} {_fmt(plan.total_dv)}", file=out)
+    if plan.objective is not None:
+        print(f"objective: {plan.objective:.6g}  status: {plan.status}", file=out)
+    if plan.constraints:
+        lw = max(len(c.label) for c in plan.constraints)
+        print(f"\n{'constraint'.ljust(lw)} {'target':>14} {'achieved':>14} {'residual':>11}", file=out)
+        for c in plan.constraints:
+            print(f"{c.label.ljust(lw)} {c.target:14.6g} {c.achieved:14.6g} {c.residual:11.2e}", file=out)
+    print(f"\n(lengths in {u}, speeds in {u}/s, angles as given in the scenario)", file=out)
+
+
+def _cmd_solve(args) -> int:
+    from . import _scenario
+
+    sc = _scenario.load_scenario(args.problem)
+    if args.method == "exact":
+        from ._exact import solve_exact
+
+        plan = solve_exact(sc)
+    else:
+        from . import convex
+
+        opts = {"solver": args.solver} if args.solver else {}
+        plan = convex.solve_convex(sc, method=args.method, **opts)
+    if args.json:
+        print(json.dumps(plan.to_dict(), indent=2))
+    elif not args.quiet:
+        print_plan(plan)
+    return 0
+
+
+def _cmd_problems(args) -> int:
+    import tomllib
+
+    d = _problems_dir()
+    if d is None:
+        print("rpoplan: no bundled problems/ folder found", file=sys.stderr)
+        return 2
+    for p in sorted(d.glob("*.toml")):
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+        print(f"{p.name:44s} {data.get('name', '')}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="rpoplan",
+        description="Plan spacecraft rendezvous maneuvers with CW targeting and convex optimisation.",
+        epilog="run 'rpoplan COMMAND --help' for the options of a command",
+    )
+    parser.add_argument("--version", action="version", version=f"rpoplan {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser(
+        "solve",
+        help="solve a scenario's burns (exact MM_CW_TGT or a convex method)",
+        description="Solve the burns of a scenario file and print burns, total Δv and constraint residuals.",
+        epilog=_EPILOG_SOLVE,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("problem", metavar="PROBLEM.toml", help="scenario file")
+    p.add_argument("--method", choices=_METHODS, default="exact", help="targeting method (default: exact)")
+    p.add_argument("--solver", metavar="NAME", help="convex back-end, e.g. CLARABEL, ECOS, SCS, OSQP")
+    p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=_cmd_solve)
+
+    p = sub.add_parser("problems", help="list the bundled scenario files", description="List the bundled scenarios.")
+    p.set_defaults(func=_cmd_problems)
+
+    for name, (mod, help_) in _SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=help_[0].upper() + help_[1:] + ".")
+        p.set_defaults(_module=mod)
+        p.set_defaults(func=None)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Entry point of the ``rpoplan`` command; returns the exit code."""
+    from ._errors import RpoplanError
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser()
+    # Subcommands in their own modules add their options only when selected.
+    if argv and argv[0] in _SUBCOMMANDS:
+        mod = importlib.import_module(_SUBCOMMANDS[argv[0]][0])
+        sub = argparse.ArgumentParser(prog=f"rpoplan {argv[0]}", description=_SUBCOMMANDS[argv[0]][1])
+        mod.configure(sub)
+        args = sub.parse_args(argv[1:])
+        runner = mod.run
+    else:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        runner = args.func
+    try:
+        return int(runner(args) or 0)
+    except RpoplanError as exc:
+        print(f"rpoplan: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `rpoplan solve ... --json | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("rpoplan: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,186 @@
+"""Clohessy-Wiltshire relative dynamics in the papers' LVLH/LVC frame.
+
+Frame: x along the target's velocity (downrange), z radial toward the Earth
+(down), y = z × x (minus the orbit normal).  State ``s = [x, y, z, ẋ, ẏ, ż]``.
+Coasting flight (Dannemiller 2011, "Acceleration constraint")::
+
+    ẍ = 2ω ż
+    ÿ = −ω² y
+    z̈ = 3ω² z − 2ω ẋ
+
+All functions accept a scalar or an array of transfer times τ and broadcast
+over it; the matrices come last (``(..., 6, 6)``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._errors import ScenarioError
+
+__all__ = ["system_matrix", "cw_stm", "pva", "propagate", "check_mean_motion"]
+
+# Below this |ωτ| the differences a − sin a and its relatives are summed as
+# Taylor series: the closed forms lose digits to cancellation there.
+_SERIES_LIMIT = 0.5
+
+
+def check_mean_motion(omega: float, field: str = "omega") -> float:
+    """Return ``omega`` as float, or raise if it is not a finite positive number."""
+    try:
+        w = float(omega)
+    except (TypeError, ValueError):
+        raise ScenarioError(
+            f"mean motion must be a number in rad/s, got {omega!r} ({type(omega).__name__})",
+            field=field,
+        ) from None
+    if not math.isfinite(w) or w <= 0.0:
+        raise ScenarioError(
+            f"mean motion must be finite and > 0 rad/s, got {w!r}; "
+            "give the target's period (s) or mean motion (rad/s)",
+            field=field,
+        )
+    return w
+
+
+def system_matrix(omega: float) -> np.ndarray:
+    """The 6×6 matrix F with ṡ = F s for coasting CW flight."""
+    w = check_mean_motion(omega)
+    F = np.zeros((6, 6))
+    F[0:3, 3:6] = np.eye(3)
+    F[3, 5] = 2.0 * w
+    F[4, 1] = -(w**2)
+    F[5, 2] = 3.0 * w**2
+    F[5, 3] = -2.0 * w
+    return F
+
+
+def _a_minus_sin(a: np.ndarray) -> np.ndarray:
+    """a − sin a, accurate for small |a| (series) and large |a| (direct)."""
+    out = a - np.sin(a)
+    small = np.abs(a) < _SERIES_LIMIT
+    if np.any(small):
+        x = a[small]
+        x2 = x * x
+        term = x * x2 / 6.0  # a³/3!
+        acc = term.copy()
+        for k in range(2, 10):  # a^(2k+1)/(2k+1)!, alternating; 9 terms reach 1e-19 relative at 0.5
+            term = -term * x2 / ((2 * k) * (2 * k + 1))
+            acc += term
+        out[small] = acc
+    return out
+
+
+def cw_stm(omega: float, tau) -> np.ndarray:
+    """Clohessy-Wiltshire state transition matrix C(ω, τ).
+
+    ``s(t + τ) = C(ω, τ) s(t)`` for coasting flight.  With a = ωτ, c = cos a,
+    s = sin a (rows/columns x, y, z, ẋ, ẏ, ż)::
+
+        x  = x0 + 6(a − s) z0 + (4s − 3a)/ω ẋ0 + 2(1 − c)/ω ż0
+        y  = c y0 + s/ω ẏ0
+        z  = (4 − 3c) z0 − 2(1 − c)/ω ẋ0 + s/ω ż0
+        ẋ  = 6ω(1 − c) z0 + (4c − 3) ẋ0 + 2s ż0
+        ẏ  = −ω s y0 + c ẏ0
+        ż  = 3ω s z0 − 2s ẋ0 + c ż0
+
+    1 − c is evaluated as 2 sin²(a/2) and a − s by its series for small |a|, so
+    there is no catastrophic cancellation as τ → 0.  Valid for negative τ
+    (C(−τ) = C(τ)⁻¹).
+
+    Parameters
+    ----------
+    omega : float
+        Mean motion of the circular target orbit, rad/s (> 0).
+    tau : float or array_like
+        Transfer time(s), s.
+
+    Returns
+    -------
+    ndarray, shape ``np.shape(tau) + (6, 6)``
+    """
+    w = check_mean_motion(omega)
+    t = np.asarray(tau, dtype=float)
+    if not np.all(np.isfinite(t)):
+        raise ScenarioError("transfer times must be finite", field="tau")
+    a = np.atleast_1d(w * t)
+    s = np.sin(a)
+    c = np.cos(a)
+    omc = 2.0 * np.sin(0.5 * a) ** 2  # 1 − cos a
+    ams = _a_minus_sin(a)  # a − sin a
+    C = np.zeros(a.shape + (6, 6))
+    C[..., 0, 0] = 1.0
+    C[..., 0, 2] = 6.0 * ams
+    C[..., 0, 3] = (a - 4.0 * ams) / w  # (4 sin a − 3a)/ω
+    C[..., 0, 5] = 2.0 * omc / w
+    C[..., 1, 1] = c
+    C[..., 1, 4] = s / w
+    C[..., 2, 2] = 1.0 + 3.0 * omc  # 4 − 3 cos a
+    C[..., 2, 3] = -2.0 * omc / w
+    C[..., 2, 5] = s / w
+    C[..., 3, 2] = 6.0 * w * omc
+    C[..., 3, 3] = 1.0 - 4.0 * omc  # 4 cos a − 3
+    C[..., 3, 5] = 2.0 * s
+    C[..., 4, 1] = -w * s
+    C[..., 4, 4] = c
+    C[..., 5, 2] = 3.0 * w * s
+    C[..., 5, 3] = -2.0 * s
+    C[..., 5, 5] = c
+    return C.reshape(t.shape + (6, 6))
+
+
+def pva(omega: float) -> np.ndarray:
+    """The 3×6 PVA matrix of Dannemiller eq. (10): acceleration = PVA · [r; v]."""
+    return system_matrix(omega)[3:6, :]
+
+
+def propagate(
+    omega: float,
+    t0: float,
+    s0,
+    times,
+    burn_times=(),
+    burn_dvs=(),
+) -> np.ndarray:
+    """States at ``times`` from ``s0`` at ``t0`` through impulsive burns.
+
+    Implements Dannemiller eq. (1): a state at or after a burn's time includes
+    that burn (post-burn convention), i.e. ``s(t_k) = s(t_k+)``.
+
+    Parameters
+    ----------
+    omega : float
+        Mean motion, rad/s.
+    t0 : float
+        Epoch of ``s0``, s.  ``s0`` is the pre-burn state ``s(t0−)``.
+    s0 : array_like, shape (6,)
+    times : array_like, shape (m,)
+        Output times, each ≥ ``t0``.
+    burn_times : sequence of float
+        Burn epochs, each ≥ ``t0``.
+    burn_dvs : sequence of array_like, shape (3,)
+        Velocity changes, same order as ``burn_times``.
+
+    Returns
+    -------
+    ndarray, shape (m, 6)
+    """
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    s0 = np.asarray(s0, dtype=float).reshape(6)
+    if np.any(times < t0):
+        raise ScenarioError(f"output times must be ≥ t0 = {t0} s", field="times")
+    bt = np.asarray(burn_times, dtype=float).reshape(-1)
+    dv = np.asarray(burn_dvs, dtype=float).reshape(-1, 3)
+    if bt.size != dv.shape[0]:
+        raise ScenarioError("burn_times and burn_dvs differ in length", field="burn_dvs")
+    if np.any(bt < t0):
+        raise ScenarioError(f"burn times must be ≥ t0 = {t0} s", field="burn_times")
+    # Superpose: s(t) = C(t − t0) s0 + Σ_{t_k ≤ t} C(t − t_k) [0; Δv_k]   (eq. 1)
+    out = cw_stm(omega, times - t0) @ s0
+    for tk, dvk in zip(bt, dv):
+        mask = times >= tk
+        if np.any(mask):
+            out[mask] += cw_stm(omega, times[mask] - tk)[..., :, 3:6] @ dvk
+    return out
