@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from ._assembly import LinearSystem, assemble
 from ._errors import NotSquareError, ScenarioError, UncontrollableError
@@ -18,6 +17,9 @@ __all__ = ["solve_exact", "controllability", "ExactGains", "precompute_gains", "
 #: Double precision leaves ~16 digits; at 1e10 the solve still carries ~6.
 DEFAULT_MAX_CONDITION = 1e10
 
+# Rows per block in ExactGains.solve: 4096 × 7 doubles ≈ 230 kB stays in L2;
+# larger blocks were measured 3× slower here (benchmarks/bench_core.py).
+_CHUNK = 4096
 
 def _as_system(obj) -> LinearSystem:
     if isinstance(obj, LinearSystem):
@@ -141,9 +143,10 @@ class ExactGains:
     def from_system(cls, scenario, *, max_condition: float = DEFAULT_MAX_CONDITION) -> "ExactGains":
         system = _as_system(scenario)
         _check_square(system, max_condition)
-        lu = scipy.linalg.lu_factor(system.B)
-        G = -scipy.linalg.lu_solve(lu, system.A)
-        d = scipy.linalg.lu_solve(lu, system.s_c)
+        # One LU of B for all seven right-hand sides (numpy only: keeps the CLI light).
+        sol = np.linalg.solve(system.B, np.column_stack([system.A, system.s_c]))
+        G = np.ascontiguousarray(-sol[:, :6])
+        d = np.ascontiguousarray(sol[:, 6])
         G.setflags(write=False)
         d.setflags(write=False)
         return cls(G=G, d=d, system=system)
@@ -164,9 +167,31 @@ class ExactGains:
         X = np.asarray(s0, dtype=float)
         if X.shape[-1] != 6 or X.ndim > 2:
             raise ScenarioError(f"initial states must have shape (6,) or (n, 6), got {X.shape}", field="s0")
-        res = np.matmul(X, self.G.T, out=out)
-        res += self.d
+        if X.ndim == 1:
+            return self.G @ X + self.d
+        n = X.shape[0]
+        res = np.empty((n, self.d.size)) if out is None else out
+        self._solve_range(X, res, 0, n)
         return res
+
+    def _solve_range(self, X: np.ndarray, res: np.ndarray, lo: int, hi: int) -> None:
+        # dv = [s0, 1] · [Gᵀ; dᵀ], block by block through a small buffer that
+        # stays in cache: the offset d costs no extra pass over the output.
+        Ga = self._augmented
+        buf = np.ones((min(_CHUNK, hi - lo), 7))
+        for i in range(lo, hi, _CHUNK):
+            k = min(_CHUNK, hi - i)
+            buf[:k, :6] = X[i : i + k]
+            np.matmul(buf[:k], Ga, out=res[i : i + k])
+
+    @property
+    def _augmented(self) -> np.ndarray:
+        """[Gᵀ; dᵀ], shape (7, m), C-contiguous (cached)."""
+        ga = self.__dict__.get("_ga")
+        if ga is None:
+            ga = np.vstack([self.G.T, self.d])
+            object.__setattr__(self, "_ga", ga)
+        return ga
 
     def dv_vectors(self, s0) -> np.ndarray:
         """Per-burn Δv vectors for a batch, shape (n, n_burns, 3)."""

@@ -45,6 +45,8 @@ CONSTRAINT_KEYS = STATE_KEYS + ACCEL_KEYS + ANGLE_KEYS
 #: they declare as keyword arguments; their result is stored in ``Scenario.extensions[name]``.
 EXTENSION_TABLES: dict[str, str] = {
     "glideslope": "rpoplan.glideslope._scenario:parse_glideslope",
+    "grid": "rpoplan.convex._scenario:parse_grid",
+    "path": "rpoplan.convex._scenario:parse_path",
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", "constraint")
@@ -388,9 +390,10 @@ def _parse_burns(raw: Any, t0: float, omega: float) -> tuple[Burn, ...]:
     for i, b in enumerate(raw):
         f = f"burn[{i}]"
         b = _table(b, f)
+        if isinstance(b.get("name"), str):
+            f = f"burn[{i}] ({b['name']})"
         _check_keys(b, _BURN_KEYS, f, required=("name", "components"))
         name = _string(b["name"], f"{f}.name")
-        f = f"burn[{i}] ({name})"
         if name in times:
             raise ScenarioError(f"duplicate burn name {name!r}; names must be unique", field=f"{f}.name")
         if "@" in name or "=" in name:

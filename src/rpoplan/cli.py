@@ -16,6 +16,7 @@ from pathlib import Path
 #: subcommand → module with ``configure(parser)`` and ``run(args) -> int``.
 _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "glideslope": ("rpoplan.glideslope._cli", "compare the RPOP glideslope and optimal fixed-direction laws"),
+    "verify": ("rpoplan.verify._cli", "propagate a plan in two-body dynamics and optionally iterate it to meet the constraints there"),
 }
 
 _EPILOG_SOLVE = """examples:
@@ -27,9 +28,10 @@ _METHODS = ("exact", "cvxpy", "min-fuel", "min-fuel-l1", "min-energy")
 
 
 def _problems_dir() -> Path | None:
-    """The bundled problems/ folder (source checkout or installed share dir)."""
+    """The bundled problems/ folder: ./problems, the source checkout's, or the installed copy."""
     here = Path(__file__).resolve()
-    for cand in (here.parents[2] / "problems", Path(sys.prefix) / "share" / "rpoplan" / "problems"):
+    cands = (Path.cwd() / "problems", here.parents[2] / "problems", Path(sys.prefix) / "share" / "rpoplan" / "problems")
+    for cand in cands:
         if cand.is_dir():
             return cand
     return None
@@ -39,8 +41,9 @@ def _fmt(v: float, width: int = 11, prec: int = 4) -> str:
     return f"{v:{width}.{prec}f}"
 
 
-def print_plan(plan, out=sys.stdout) -> None:
+def print_plan(plan, out=None) -> None:
     """Readable table of burns, total Δv and constraint residuals."""
+    out = sys.stdout if out is None else out
     u = plan.scenario.length_unit
     w = max([len(b.name) for b in plan.burns] + [4])
     print(f"{plan.scenario.name}  [method: {plan.method}" + (f", solver: {plan.solver}" if plan.solver else "") + "]", file=out)

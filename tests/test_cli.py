@@ -1,0 +1,77 @@
+"""The command line: tables, JSON schema, one-line errors, light imports."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rpoplan.cli import main
+
+from conftest import PROBLEMS
+
+NUMEX = str(PROBLEMS / "dannemiller-numerical-example.toml")
+
+
+def test_solve_prints_the_table(capsys):
+    assert main(["solve", NUMEX]) == 0
+    out = capsys.readouterr().out
+    assert "NSR" in out and "-18.9621" in out and "54.1906" in out and "elevation@TPI" in out
+    assert "ft/s" in out
+
+
+def test_solve_json_schema(capsys):
+    assert main(["solve", NUMEX, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {"name", "length_unit", "method", "burns", "total_dv", "constraints"} <= set(d)
+    assert d["length_unit"] == "ft" and d["method"] == "exact"
+    assert [b["name"] for b in d["burns"]] == ["NC", "NH", "NSR", "TPI", "TPF"]
+    assert set(d["burns"][0]) == {"name", "time", "dv", "magnitude"}
+    assert len(d["burns"][2]["dv"]) == 3
+    assert d["burns"][0]["dv"][0] == pytest.approx(-18.96, abs=0.005)
+    assert set(d["constraints"][0]) == {"label", "target", "achieved", "residual"}
+    assert d["total_dv"] == pytest.approx(sum(b["magnitude"] for b in d["burns"]))
+
+
+def test_bad_input_is_one_line_on_stderr(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(Path(NUMEX).read_text().replace('after = "NC"', 'after = "MC"'))
+    assert main(["solve", str(bad)]) == 2
+    cap = capsys.readouterr()
+    assert cap.out == ""
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1
+    assert str(bad) in lines[0] and "burn[1] (NH).after" in lines[0] and "did you mean 'NC'" in lines[0]
+    assert "Traceback" not in cap.err
+
+
+def test_uncontrollable_exits_nonzero(tmp_path, capsys):
+    bad = tmp_path / "unc.toml"
+    bad.write_text(Path(NUMEX).read_text().replace('components = ["x"]\n', 'components = ["y"]\n', 1))
+    assert main(["solve", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "uncontrollable" in err and "condition number" in err
+
+
+def test_problems_lists_bundled_files(capsys):
+    assert main(["problems"]) == 0
+    assert "dannemiller-numerical-example.toml" in capsys.readouterr().out
+
+
+def test_exact_path_does_not_import_cvxpy():
+    code = (
+        "import sys\n"
+        "from rpoplan.cli import main\n"
+        f"assert main(['solve', {NUMEX!r}, '--quiet']) == 0\n"
+        "heavy = [m for m in ('cvxpy', 'matplotlib', 'clarabel', 'osqp') if m in sys.modules]\n"
+        "assert not heavy, heavy\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_module_entry_point_and_version():
+    r = subprocess.run([sys.executable, "-m", "rpoplan", "--version"], capture_output=True, text=True, check=True)
+    assert r.stdout.startswith("rpoplan ")
