@@ -22,6 +22,8 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
 _EPILOG_SOLVE = """examples:
   rpoplan solve problems/dannemiller-numerical-example.toml
   rpoplan solve problems/dannemiller-numerical-example.toml --json
+  rpoplan solve problems/dannemiller-numerical-example.toml --plot plan.png --report plan.md
+  rpoplan solve problems/dannemiller-overactuated.toml --method min-fuel --solver ECOS
 """
 
 _METHODS = ("exact", "cvxpy", "min-fuel", "min-fuel-l1", "min-energy")
@@ -64,9 +66,22 @@ def print_plan(plan, out=None) -> None:
     print(f"\n(lengths in {u}, speeds in {u}/s, angles as given in the scenario)", file=out)
 
 
+def check_outputs(args) -> None:
+    """Reject unusable output names before any work is done."""
+    from ._errors import ScenarioError
+
+    for flag, exts in (("plot", (".png", ".svg", ".pdf")), ("report", (".md", ".html", ".htm"))):
+        name = getattr(args, flag, None)
+        if name and Path(name).suffix.lower() not in exts:
+            raise ScenarioError(
+                f"cannot write {name!r}: use a file name ending in {', '.join(exts)}", field=f"--{flag}"
+            )
+
+
 def _cmd_solve(args) -> int:
     from . import _scenario
 
+    check_outputs(args)
     sc = _scenario.load_scenario(args.problem)
     if args.method == "exact":
         from ._exact import solve_exact
@@ -81,7 +96,22 @@ def _cmd_solve(args) -> int:
         print(json.dumps(plan.to_dict(), indent=2))
     elif not args.quiet:
         print_plan(plan)
+    if args.plot:
+        from . import plotting
+
+        plotting.plot_plan(plan, args.plot)
+        _note(args, f"figure written to {args.plot}")
+    if args.report:
+        from ._report import write_report
+
+        _note(args, f"report written to {write_report(plan, args.report)}")
     return 0
+
+
+def _note(args, msg: str) -> None:
+    """Side information goes to stderr so that --json output stays parseable."""
+    if not args.quiet:
+        print(msg, file=sys.stderr)
 
 
 def _cmd_problems(args) -> int:
@@ -120,10 +150,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=_METHODS, default="exact", help="targeting method (default: exact)")
     p.add_argument("--solver", metavar="NAME", help="convex back-end, e.g. CLARABEL, ECOS, SCS, OSQP")
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument("--plot", metavar="FILE", help="write the trajectory figure (.png, .svg or .pdf)")
+    p.add_argument("--report", metavar="FILE", help="write a report (.md with a .png beside it, or .html)")
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(func=_cmd_solve)
 
-    p = sub.add_parser("problems", help="list the bundled scenario files", description="List the bundled scenarios.")
+    p = sub.add_parser(
+        "problems",
+        help="list the bundled scenario files",
+        description="List the bundled scenarios, one line each.",
+        epilog="example:\n  rpoplan problems",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.set_defaults(func=_cmd_problems)
 
     for name, (mod, help_) in _SUBCOMMANDS.items():

@@ -1,0 +1,165 @@
+"""Figures.  The only module that imports matplotlib, and only when a figure is drawn.
+
+Every function takes computed results (it does no mathematics beyond sampling
+a trajectory the result already defines), returns the matplotlib Figure, and
+writes it to ``path`` when given (png, svg or pdf by extension).  Without a
+display the Agg back-end is selected.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ._errors import ScenarioError
+
+__all__ = ["plot_plan", "plot_primer", "save_figure", "FIGURE_FORMATS"]
+
+FIGURE_FORMATS = (".png", ".svg", ".pdf")
+
+
+def _pyplot():
+    import matplotlib
+
+    if not os.environ.get("DISPLAY") and not os.environ.get("MPLBACKEND"):
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _check_path(path) -> Path:
+    p = Path(path)
+    if p.suffix.lower() not in FIGURE_FORMATS:
+        raise ScenarioError(
+            f"cannot write a figure to {str(p)!r}: use a file name ending in .png, .svg or .pdf", field="--plot"
+        )
+    return p
+
+
+def save_figure(fig, path) -> Path:
+    """Write ``fig`` to ``path`` (png, svg or pdf) and close it; returns the path."""
+    p = _check_path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, dpi=150, bbox_inches="tight")
+    _pyplot().close(fig)
+    return p
+
+
+def plot_plan(plan, path=None, *, n: int = 800, truth=None):
+    """Relative trajectory, out-of-plane motion and Δv of a plan (cf. Dannemiller Figs. 5–6).
+
+    Panels: (1) the orbital plane, downrange x horizontal and radial z positive
+    *down* (the target at the origin, above a chaser that is lower), burns
+    marked and labelled, constrained points marked; (2) y against time;
+    (3) Δv magnitude per burn as bars.
+
+    Parameters
+    ----------
+    plan : rpoplan.Plan
+    path : str or os.PathLike, optional
+        Where to write the figure.
+    n : int
+        Trajectory samples.
+    truth : object with ``times`` and ``states`` (n, 6), optional
+        A truth-model trajectory in the same frame and unit, drawn over the CW one.
+    """
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    sc = plan.scenario
+    u = sc.length_unit
+    traj = plan.trajectory(n=n)
+    fig = plt.figure(figsize=(12, 8), layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.5, 1], width_ratios=[1.6, 1])
+    burn_states = plan.trajectory(times=[b.time for b in plan.burns]).states if plan.burns else np.zeros((0, 6))
+    cs = plan.trajectory(times=sorted({c.time for c in sc.constraints})).states if sc.constraints else None
+    # Right panel: the terminal phase (from the third-last burn on), as in Dannemiller's Fig. 6.
+    t_zoom = plan.burns[-3].time if len(plan.burns) >= 3 else sc.t0
+    for k, (title, mask) in enumerate(
+        [("relative motion in the orbital plane", slice(None)), ("terminal phase", traj.times >= t_zoom)]
+    ):
+        ax = fig.add_subplot(gs[0, k])
+        ax.plot(traj.states[mask, 0], traj.states[mask, 2], color="C0", lw=1.4, label="CW trajectory")
+        if truth is not None:
+            tm = slice(None) if k == 0 else np.asarray(truth.times) >= t_zoom
+            ax.plot(truth.states[tm, 0], truth.states[tm, 2], color="C3", lw=1.0, ls="--", label="truth model")
+        shown = [i for i, b in enumerate(plan.burns) if k == 0 or b.time >= t_zoom]
+        ax.plot(burn_states[shown, 0], burn_states[shown, 2], "o", color="C1", ms=6, label="burns", zorder=3)
+        for i in shown:
+            ax.annotate(plan.burns[i].name, (burn_states[i, 0], burn_states[i, 2]), textcoords="offset points",
+                        xytext=(4, 6), fontsize=9, color="C1")
+        if cs is not None:
+            ax.plot(cs[:, 0], cs[:, 2], "s", mfc="none", mec="C2", ms=10, label="constraint epochs", zorder=4)
+        ax.plot([0], [0], "k*", ms=11, label="target")
+        if k == 1:
+            ax.set_xlim(*_padded(traj.states[mask, 0]))
+            ax.set_ylim(*_padded(traj.states[mask, 2]))
+        ax.invert_yaxis()  # z is positive toward the Earth: the target is drawn above the chaser
+        ax.set_xlabel(f"downrange x [{u}]")
+        ax.set_ylabel(f"radial z [{u}] (positive down)")
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        if k == 0:
+            ax.legend(loc="best", fontsize=9)
+    fig.suptitle(sc.name)
+
+    ay = fig.add_subplot(gs[1, 0])
+    ay.plot(traj.times, traj.states[:, 1], color="C0", lw=1.2, label="CW y")
+    if truth is not None:
+        ay.plot(truth.times, truth.states[:, 1], color="C3", lw=1.0, ls="--", label="truth y")
+    for b in plan.burns:
+        ay.axvline(b.time, color="C1", lw=0.6, alpha=0.6)
+    ay.set_xlabel("time [s]")
+    ay.set_ylabel(f"out-of-plane y [{u}]")
+    ay.grid(True, alpha=0.3)
+    ay.legend(loc="best", fontsize=9)
+
+    ab = fig.add_subplot(gs[1, 1])
+    names = [b.name for b in plan.burns]
+    mags = [b.magnitude for b in plan.burns]
+    bars = ab.bar(range(len(names)), mags, color="C1", label=f"|Δv|, total {plan.total_dv:.2f} {u}/s")
+    ab.set_xticks(range(len(names)), names, rotation=90 if len(names) > 12 else 0, fontsize=8 if len(names) > 12 else 10)
+    if len(names) <= 12:
+        ab.bar_label(bars, fmt="%.2f", fontsize=8)
+    ab.set_ylabel(f"Δv [{u}/s]")
+    ab.set_title(f"Δv per burn ({plan.method})")
+    ab.legend(loc="best", fontsize=9)
+    ab.grid(True, axis="y", alpha=0.3)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def _padded(v, frac: float = 0.08):
+    lo, hi = float(np.min(v)), float(np.max(v))
+    lo, hi = min(lo, 0.0), max(hi, 0.0)  # keep the target in view
+    pad = frac * (hi - lo or 1.0)
+    return lo - pad, hi + pad
+
+
+def plot_primer(times, primer_norm, burn_times=(), path=None, *, title: str = "primer vector"):
+    """Primer-vector magnitude ‖p(t)‖ with the ‖p‖ = 1 line and the active burns.
+
+    Lawden's necessary conditions for an optimal impulsive plan: ‖p‖ ≤ 1 on the
+    whole horizon and ‖p‖ = 1 at every burn.
+    """
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
+    ax.plot(times, primer_norm, color="C0", lw=1.3, label="‖p(t)‖")
+    ax.axhline(1.0, color="k", ls="--", lw=0.9, label="‖p‖ = 1")
+    bt = np.asarray(list(burn_times), dtype=float)
+    if bt.size:
+        ax.plot(bt, np.interp(bt, times, primer_norm), "o", color="C1", label="active burns")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("‖p‖ [–]")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
