@@ -1,0 +1,65 @@
+"""Convex targeting with cvxpy: least fuel, ℓ1 fuel, minimum energy, burn-time grids.
+
+The MM_CW_TGT equality system of Dannemiller (2011), eq. (7), becomes the
+equality constraint of a DPP cvxpy problem whose only Parameters are the
+initial state and the constraint values, so a plan re-solves for a new
+initial state without recompiling.  See docs/convex.md.
+
+Public API
+----------
+solve_convex(scenario, method="min-fuel", *, solver=None, ...) -> Plan
+build_model(scenario, method) -> ConvexModel
+ConvexModel            the problem, variables, parameters; solve/resolve/extended
+AccuracyWarning        "optimal_inaccurate" or an equality residual above tolerance
+primer_vector, lawden_check, PrimerHistory
+expand_grid, GridSpec, PathConstraint, position_maps
+installed_solvers, DEFAULT_SOLVER, CONVEX_METHODS
+
+The scenario-table parsers (``rpoplan.convex._scenario``) do not import
+cvxpy, so reading a scenario with ``[grid]`` or ``[[path]]`` stays light;
+everything else is loaded on first access.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+_EXPORTS = {
+    "solve_convex": "._formulation",
+    "build_model": "._formulation",
+    "ConvexModel": "._formulation",
+    "CONVEX_METHODS": "._formulation",
+    "DEFAULT_TOL": "._formulation",
+    "AccuracyWarning": "._status",
+    "installed_solvers": "._status",
+    "DEFAULT_SOLVER": "._status",
+    "primer_vector": "._primer",
+    "lawden_check": "._primer",
+    "PrimerHistory": "._primer",
+    "expand_grid": "._grid",
+    "GridSpec": "._scenario",
+    "PathConstraint": "._scenario",
+    "position_maps": "._path",
+}
+
+__all__ = sorted(_EXPORTS)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._formulation import CONVEX_METHODS, DEFAULT_TOL, ConvexModel, build_model, solve_convex
+    from ._grid import expand_grid
+    from ._path import position_maps
+    from ._primer import PrimerHistory, lawden_check, primer_vector
+    from ._scenario import GridSpec, PathConstraint
+    from ._status import DEFAULT_SOLVER, AccuracyWarning, installed_solvers
+
+
+def __getattr__(name: str):
+    # PEP 562: cvxpy is imported when a solver-side name is first used.
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    raise AttributeError(f"module 'rpoplan.convex' has no attribute {name!r}")
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,178 @@
+"""The primer vector of a fuel-optimal impulsive plan (Lawden's conditions).
+
+For ``min Σ_k ‖Δv_k‖ s.t. B dv = s_c − A s0`` the KKT stationarity condition
+for burn k is ``0 ∈ ∂‖Δv_k‖ + B_kᵀ λ`` with λ the multiplier of the
+equality constraint (cvxpy's convention: the Lagrangian is
+``f + λᵀ(B dv − rhs)``, after undoing the row scaling).  So
+
+    p_k = −B_kᵀ λ,   ‖p_k‖ ≤ 1,   p_k = Δv_k / ‖Δv_k‖ where Δv_k ≠ 0.
+
+A burn at any time t would enter the system through the column block
+``B(t)[i, :] = c_i · C(t_i − t)[:, 3:6]`` for the constraints with
+``t_i ≥ t`` (zero otherwise, Dannemiller General Pattern item 6), so the
+primer vector over the horizon is
+
+    p(t) = −Σ_{i: t_i ≥ t} λ_i (c_i · C(t_i − t)[:, 3:6])ᵀ.
+
+Between constraint times this is the adjoint of the CW dynamics (a linear
+combination of CW velocity-sensitivity rows); it jumps at constraint times.
+The jump at a constraint time t_i inside the burn window is why a grid should
+have nodes just after constraint epochs: right after t_i no node controls
+‖p‖, and a value above 1 there says a burn just after t_i would save fuel.
+Lawden's necessary conditions for the impulsive problem, discretised to the
+allowed burn times, are ‖p‖ ≤ 1 wherever a burn may occur and ‖p‖ = 1 at the
+burns that are used.  For the ℓ1 fuel Σ‖Δv_k‖₁ the same holds with the dual
+norm ‖p‖∞.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._assembly import LinearSystem
+from ..dynamics import cw_stm
+
+__all__ = ["PrimerHistory", "primer_vector", "lawden_check"]
+
+
+def primer_vector(system: LinearSystem, lam, times) -> np.ndarray:
+    """p(t) = −B(t)ᵀ λ at ``times`` (k,) → (k, 3), in one vectorised STM call.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    lam : array_like, shape (n,)
+        Multipliers of ``B dv = s_c − A s0`` in the system's own row units
+        (cvxpy sign convention, see the module docstring).
+    times : array_like, shape (k,)
+    """
+    sc = system.scenario
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    lam = np.asarray(lam, dtype=float).reshape(-1)
+    if not sc.constraints:
+        return np.zeros((times.size, 3))
+    rows = np.array([c.row for c in sc.constraints])  # (n, 6)
+    tc = np.array([c.time for c in sc.constraints])
+    dt = tc[None, :] - times[:, None]  # (k, n): t_i − t
+    phi = cw_stm(sc.omega, np.where(dt >= 0, dt, 0.0))[..., 3:6]  # (k, n, 6, 3)
+    eff = np.einsum("ij,tijk->tik", rows, phi)  # c_i · C(t_i − t)[:, 3:6]
+    eff[dt < 0] = 0.0  # a burn after t_i cannot affect constraint i
+    return -np.einsum("tik,i->tk", eff, lam)
+
+
+@dataclass(frozen=True)
+class PrimerHistory:
+    """Primer vector samples and the Lawden check.
+
+    Attributes
+    ----------
+    times : ndarray (k,)
+        Sample times: a dense grid over the burn window plus every allowed burn time.
+    p : ndarray (k, 3)
+    norm : ndarray (k,)
+        ‖p‖₂ (min-fuel) or ‖p‖∞ (min-fuel-l1).
+    in_window : ndarray of bool (k,)
+        Samples where a 3-axis burn is allowed (the grid span).
+    burn_times : ndarray
+        Times of the active burns.
+    burn_norm : ndarray
+        ‖p‖ restricted to each active burn's selected components.
+    max_norm : float
+        max ‖p‖ over the window (``primer_max``).
+    max_norm_nodes : float
+        max ‖p‖ over the allowed burn times (where the discrete problem
+        enforces ‖p‖ ≤ 1).
+    tol : float
+        Tolerance at the nodes (solver accuracy).
+    dense_tol : float
+        Tolerance between nodes: ``tol + (ω h)² / 4`` with h the largest
+        spacing of allowed burn times (discretisation, see :func:`lawden_check`).
+    ok : bool
+        ``max_norm_nodes ≤ 1 + tol``, ``max_norm ≤ 1 + dense_tol`` and
+        ``|burn_norm − 1| ≤ tol`` for all active burns.
+    """
+
+    times: np.ndarray
+    p: np.ndarray
+    norm: np.ndarray
+    in_window: np.ndarray
+    burn_times: np.ndarray
+    burn_norm: np.ndarray
+    max_norm: float
+    max_norm_nodes: float
+    tol: float
+    dense_tol: float
+    ok: bool
+
+
+def lawden_check(
+    system: LinearSystem,
+    lam,
+    dv,
+    *,
+    window: tuple[float, float],
+    allowed: np.ndarray,
+    ord: float = 2,
+    tol: float = 1e-4,
+    active_tol: float = 1e-5,
+    samples: int = 2001,
+) -> PrimerHistory:
+    """Evaluate p(t) and Lawden's necessary conditions on a solved plan.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    lam : ndarray (n,)
+        Equality multipliers (system row units, cvxpy sign convention).
+    dv : ndarray (m,)
+        Solved components.
+    window : (t_a, t_b)
+        Where 3-axis burns may occur (the grid span).
+    allowed : ndarray of bool, (n_burns,)
+        Burns that may fire in every axis (grid burns); only these enter
+        ``max_norm_nodes``.
+    ord : 2 or inf
+        Dual norm of the fuel measure.
+    tol : float
+        Tolerance on ‖p‖ − 1 at the allowed burn times.  The discrete problem
+        enforces ‖p‖ ≤ 1 there exactly, so only the dual accuracy of the
+        back-end enters: interior-point solvers at their default 1e-8 gap give
+        ~1e-7 (measured), first-order SCS ~1e-5; 1e-4 covers all of them.
+        Between the allowed times only smoothness bounds ‖p‖: its components
+        are CW adjoint rows, sinusoids of rate ω plus secular terms, so
+        d²‖p‖²/dt² ≲ 4ω² near ‖p‖ = 1 and, over a gap h between two nodes
+        where ‖p‖ ≤ 1, ‖p‖ ≤ 1 + (ωh)²/4 (interpolation bound M h²/8 on ‖p‖²).
+    active_tol : float
+        A burn is active when ‖Δv_k‖ > active_tol · max_k ‖Δv_k‖.
+    """
+    sc = system.scenario
+    bt = np.array([b.time for b in sc.burns])
+    dense = np.linspace(window[0], window[1], samples)
+    t = np.unique(np.concatenate([dense, bt]))
+    p = primer_vector(system, lam, t)
+    nrm = np.linalg.norm(p, ord=ord, axis=1)
+    span = 1e-9 * max(window[1] - window[0], 1.0)
+    inw = (t >= window[0] - span) & (t <= window[1] + span)
+    vecs = system.dv_vectors(dv)
+    mags = np.linalg.norm(vecs, ord=ord if ord == 2 else 1, axis=1)
+    active = mags > active_tol * max(mags.max(initial=0.0), 1e-300)
+    pb = primer_vector(system, lam, bt)
+    # At a burn only its selected components are free, so only they are tested.
+    burn_norm = []
+    for k, b in enumerate(sc.burns):
+        if active[k]:
+            burn_norm.append(np.linalg.norm(pb[k, list(b.components)], ord=ord))
+    burn_norm = np.array(burn_norm)
+    nodes = np.linalg.norm(pb[allowed], ord=ord, axis=1) if np.any(allowed) else np.zeros(0)
+    max_nodes = float(nodes.max(initial=0.0))
+    max_w = float(nrm[inw].max(initial=0.0))
+    nodes_t = np.sort(np.concatenate([bt[allowed], [window[0], window[1]]]))
+    h = float(np.diff(nodes_t).max(initial=0.0))
+    dense_tol = tol + (sc.omega * h) ** 2 / 4.0
+    ok = bool(max_nodes <= 1.0 + tol and max_w <= 1.0 + dense_tol and np.all(np.abs(burn_norm - 1.0) <= tol))
+    return PrimerHistory(
+        times=t, p=p, norm=nrm, in_window=inw, burn_times=bt[active], burn_norm=burn_norm,
+        max_norm=max_w, max_norm_nodes=max_nodes, tol=tol, dense_tol=dense_tol, ok=ok,
+    )

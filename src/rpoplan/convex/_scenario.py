@@ -1,0 +1,284 @@
+"""Parsers for the convex methods' scenario tables ``[grid]`` and ``[[path]]``.
+
+Registered in :data:`rpoplan._scenario.EXTENSION_TABLES`; called while a
+scenario is built, so a bad table is reported with its field before any
+solve.  The per-burn ``max_dv`` and ``bounds`` keys of ``[[burn]]`` are parsed
+by the core (``Burn.max_magnitude``, ``Burn.bounds``).
+
+``[grid]`` — 3-axis burns allowed at N evenly spaced times::
+
+    [grid]
+    start = "NC"              # event name or seconds
+    end = "TPF"
+    count = 100
+    components = ["x", "y", "z"]   # default
+    include_endpoints = true       # default
+    name = "G"                     # burn-name prefix, default "G"
+    max_dv = 20.0                  # optional cap on each grid burn's ‖Δv‖₂
+
+``[[path]]`` — a position constraint at one time (``at = "<event>"`` or
+``time = <s>``) with exactly one of::
+
+    cone = { axis = [ax, ay, az], half_angle_deg = 30.0 }   # ‖r‖ cos α ≤ â·r
+    keep_out = { normal = [nx, ny, nz], offset = d }        # n̂·r ≥ d
+    box = { min = [x, y, z], max = [x, y, z] }              # min ≤ r ≤ max
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from .._errors import ScenarioError, suggest
+from .._scenario import AXES
+
+__all__ = ["GridSpec", "PathConstraint", "parse_grid", "parse_path"]
+
+_GRID_KEYS = ("start", "end", "count", "components", "include_endpoints", "name", "max_dv")
+_PATH_KEYS = ("at", "time", "name", "cone", "keep_out", "box")
+_PATH_KINDS = ("cone", "keep_out", "box")
+
+
+def _tname(v: Any) -> str:
+    return type(v).__name__
+
+
+def _num(v: Any, field: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ScenarioError(f"expected a finite number, got {v!r} ({_tname(v)})", field=field)
+    return float(v)
+
+
+def _keys(d: Any, allowed, field: str, required=()) -> Mapping[str, Any]:
+    if not isinstance(d, Mapping):
+        raise ScenarioError(f"expected a table, got {d!r} ({_tname(d)})", field=field)
+    for k in d:
+        if k not in allowed:
+            raise ScenarioError(
+                f"unknown key {k!r}{suggest(k, allowed)}; valid keys: {', '.join(allowed)}", field=f"{field}.{k}"
+            )
+    for k in required:
+        if k not in d:
+            raise ScenarioError(f"missing required key {k!r}", field=f"{field}.{k}")
+    return d
+
+
+def _vec3(v: Any, field: str) -> np.ndarray:
+    if not isinstance(v, list) or len(v) != 3:
+        raise ScenarioError(f"expected 3 numbers [x, y, z], got {v!r}", field=field)
+    out = np.array([_num(x, f"{field}[{i}]") for i, x in enumerate(v)])
+    out.setflags(write=False)
+    return out
+
+
+def _when(v: Any, field: str, events: Mapping[str, float]) -> float:
+    """An event name (→ its time) or a number of seconds."""
+    if isinstance(v, str):
+        if v not in events:
+            raise ScenarioError(
+                f"unknown event {v!r}{suggest(v, events)}; known events: {', '.join(events) or 'none'}"
+                " (or give a time in seconds)",
+                field=field,
+            )
+        return float(events[v])
+    return _num(v, field)
+
+
+# --------------------------------------------------------------------------- grid
+@dataclass(frozen=True)
+class GridSpec:
+    """Burns allowed at ``count`` evenly spaced times in ``[start, end]``.
+
+    Attributes
+    ----------
+    start, end : float
+        Absolute epochs, s (``start < end``).
+    count : int
+        Number of grid times.
+    components : tuple of int
+        Axes of every grid burn (default all three).
+    include_endpoints : bool
+        True: ``linspace(start, end, count)``; False: the ``count`` interior
+        points of ``linspace(start, end, count + 2)``.
+    prefix : str
+        Grid burns are named ``{prefix}{index}`` (zero-padded).
+    max_dv : float or None
+        Cap on each grid burn's ‖Δv‖₂.
+    """
+
+    start: float
+    end: float
+    count: int
+    components: tuple[int, ...] = (0, 1, 2)
+    include_endpoints: bool = True
+    prefix: str = "G"
+    max_dv: float | None = None
+
+    @property
+    def times(self) -> np.ndarray:
+        """The grid epochs, s, shape (count,)."""
+        if self.include_endpoints:
+            return np.linspace(self.start, self.end, self.count)
+        return np.linspace(self.start, self.end, self.count + 2)[1:-1]
+
+    def names(self) -> list[str]:
+        """Burn names of the grid times, in time order."""
+        w = len(str(self.count - 1))
+        return [f"{self.prefix}{i:0{w}d}" for i in range(self.count)]
+
+
+def parse_grid(raw: Any, *, t0: float, events: Mapping[str, float], field: str = "grid") -> GridSpec:
+    """Validate a ``[grid]`` table (see the module docstring)."""
+    d = _keys(raw, _GRID_KEYS, field, required=("start", "end", "count"))
+    start = _when(d["start"], f"{field}.start", events)
+    end = _when(d["end"], f"{field}.end", events)
+    if start < t0:
+        raise ScenarioError(f"grid start {start} s is before the initial time {t0} s", field=f"{field}.start")
+    if not end > start:
+        raise ScenarioError(f"grid end {end} s must be after its start {start} s", field=f"{field}.end")
+    n = d["count"]
+    incl = d.get("include_endpoints", True)
+    if not isinstance(incl, bool):
+        raise ScenarioError(f"expected true or false, got {incl!r}", field=f"{field}.include_endpoints")
+    lo = 2 if incl else 1
+    if isinstance(n, bool) or not isinstance(n, int) or n < lo:
+        raise ScenarioError(
+            f"expected an integer ≥ {lo}, got {n!r} ({_tname(n)})"
+            + ("; with include_endpoints = true the grid needs both ends" if incl else ""),
+            field=f"{field}.count",
+        )
+    comps = d.get("components", list(AXES))
+    if not isinstance(comps, list) or not comps:
+        raise ScenarioError(f"expected a non-empty list of axes from x, y, z, got {comps!r}", field=f"{field}.components")
+    idx: list[int] = []
+    for c in comps:
+        if c not in AXES:
+            raise ScenarioError(f"unknown component {c!r}{suggest(str(c), AXES)}; use x, y or z", field=f"{field}.components")
+        if AXES.index(c) in idx:
+            raise ScenarioError(f"component {c!r} listed twice", field=f"{field}.components")
+        idx.append(AXES.index(c))
+    prefix = d.get("name", "G")
+    if not isinstance(prefix, str) or not prefix.strip() or "@" in prefix or "=" in prefix:
+        raise ScenarioError(f"expected a burn-name prefix without '@' or '=', got {prefix!r}", field=f"{field}.name")
+    max_dv = None
+    if "max_dv" in d:
+        max_dv = _num(d["max_dv"], f"{field}.max_dv")
+        if max_dv <= 0:
+            raise ScenarioError(f"max_dv must be > 0, got {max_dv}", field=f"{field}.max_dv")
+    return GridSpec(
+        start=start, end=end, count=n, components=tuple(sorted(idx)), include_endpoints=incl, prefix=prefix, max_dv=max_dv
+    )
+
+
+# --------------------------------------------------------------------------- path
+@dataclass(frozen=True)
+class PathConstraint:
+    """A convex constraint on the chaser's position at one time.
+
+    Attributes
+    ----------
+    label : str
+        ``{name or kind}@{event or t=…}``, used in error messages.
+    kind : {"cone", "keep_out", "box"}
+    time : float
+        Absolute epoch, s.
+    axis : ndarray (3,) or None
+        Cone axis, unit length.
+    half_angle : float or None
+        Cone half-angle, rad, in (0, π/2): ``‖r‖ cos α ≤ â · r``.
+    normal : ndarray (3,) or None
+        Keep-out normal, unit length.
+    offset : float or None
+        Keep-out offset (length unit) after normalising: ``n̂ · r ≥ offset``.
+    lower, upper : ndarray (3,) or None
+        Position box (length unit).
+    """
+
+    label: str
+    kind: str
+    time: float
+    axis: np.ndarray | None = None
+    half_angle: float | None = None
+    normal: np.ndarray | None = None
+    offset: float | None = None
+    lower: np.ndarray | None = None
+    upper: np.ndarray | None = None
+
+
+def _unit(v: np.ndarray, field: str) -> np.ndarray:
+    nv = float(np.linalg.norm(v))
+    if nv == 0.0:
+        raise ScenarioError("the vector must not be zero", field=field)
+    u = v / nv
+    u.setflags(write=False)
+    return u
+
+
+def parse_path(raw: Any, *, t0: float, events: Mapping[str, float], field: str = "path") -> tuple[PathConstraint, ...]:
+    """Validate a ``[[path]]`` array of tables (see the module docstring)."""
+    if isinstance(raw, Mapping):
+        raw = [raw]
+    if not isinstance(raw, list):
+        raise ScenarioError("expected an array of tables: write each path constraint as [[path]]", field=field)
+    out: list[PathConstraint] = []
+    seen: set[str] = set()
+    for i, p in enumerate(raw):
+        f = f"{field}[{i}]"
+        p = _keys(p, _PATH_KEYS, f)
+        if ("at" in p) == ("time" in p):
+            raise ScenarioError("give exactly one of at = <event> or time = <s>", field=f)
+        if "at" in p:
+            if not isinstance(p["at"], str):
+                raise ScenarioError(f"expected an event name, got {p['at']!r}", field=f"{f}.at")
+            t = _when(p["at"], f"{f}.at", events)
+            where = p["at"]
+        else:
+            t = _num(p["time"], f"{f}.time")
+            where = f"t={t:g}"
+        if t < t0:
+            raise ScenarioError(f"path-constraint time {t} s is before the initial time {t0} s", field=f)
+        kinds = [k for k in _PATH_KINDS if k in p]
+        if len(kinds) != 1:
+            raise ScenarioError(
+                f"give exactly one of {', '.join(_PATH_KINDS)} (got {', '.join(kinds) or 'none'})", field=f
+            )
+        kind = kinds[0]
+        name = p.get("name", kind)
+        if not isinstance(name, str) or not name.strip():
+            raise ScenarioError(f"expected a non-empty string, got {name!r}", field=f"{f}.name")
+        label = f"{name}@{where}"
+        if label in seen:
+            raise ScenarioError(f"duplicate path constraint {label!r}; give it a distinct name", field=f)
+        seen.add(label)
+        ff = f"{f}.{kind}"
+        if kind == "cone":
+            c = _keys(p[kind], ("axis", "half_angle_deg"), ff, required=("axis", "half_angle_deg"))
+            ang = _num(c["half_angle_deg"], f"{ff}.half_angle_deg")
+            if not 0.0 < ang < 90.0:
+                raise ScenarioError(
+                    f"half_angle_deg must be in (0, 90) for a convex cone, got {ang}", field=f"{ff}.half_angle_deg"
+                )
+            out.append(
+                PathConstraint(label, kind, t, axis=_unit(_vec3(c["axis"], f"{ff}.axis"), f"{ff}.axis"),
+                               half_angle=math.radians(ang))
+            )
+        elif kind == "keep_out":
+            c = _keys(p[kind], ("normal", "offset"), ff, required=("normal",))
+            nvec = _vec3(c["normal"], f"{ff}.normal")
+            nn = float(np.linalg.norm(nvec))
+            off = _num(c.get("offset", 0.0), f"{ff}.offset")
+            # n·r ≥ offset is the same half-space as n̂·r ≥ offset/‖n‖.
+            out.append(PathConstraint(label, kind, t, normal=_unit(nvec, f"{ff}.normal"), offset=off / nn))
+        else:
+            c = _keys(p[kind], ("min", "max"), ff)
+            if not c:
+                raise ScenarioError("give min = [x, y, z], max = [x, y, z] or both", field=ff)
+            lo = _vec3(c["min"], f"{ff}.min") if "min" in c else None
+            hi = _vec3(c["max"], f"{ff}.max") if "max" in c else None
+            if lo is not None and hi is not None and np.any(lo > hi):
+                raise ScenarioError(f"min {list(lo)} exceeds max {list(hi)} on some axis", field=ff)
+            out.append(PathConstraint(label, kind, t, lower=lo, upper=hi))
+    return tuple(out)
