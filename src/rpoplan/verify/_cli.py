@@ -1,0 +1,103 @@
+"""``rpoplan verify``: propagate a plan in two-body dynamics and optionally iterate it.
+
+Argument parsing and printing only; imports the verification layer when run.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+_EPILOG = """examples:
+  rpoplan verify problems/dannemiller-numerical-example.toml
+  rpoplan verify problems/dannemiller-numerical-example.toml --iterate
+  rpoplan verify problems/dannemiller-numerical-example.toml --iterate --json
+"""
+
+
+def configure(parser) -> None:
+    """Add the ``verify`` options to ``parser``."""
+    import argparse
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = _EPILOG
+    parser.add_argument("problem", metavar="PROBLEM.toml", help="scenario file (solved with the exact MM_CW_TGT method)")
+    parser.add_argument("--iterate", action="store_true",
+                        help="correct the burns until every constraint is met in the two-body model")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--frame", choices=("curvilinear", "rectilinear"), default="curvilinear",
+                        help="relative frame of the plan (default: curvilinear, Dannemiller's LVC)")
+    parser.add_argument("--tol", type=float, default=1e-3, metavar="TOL",
+                        help="iteration tolerance in the length unit and per second (default 1e-3)")
+    parser.add_argument("--max-iter", type=int, default=20, metavar="N", help="largest number of corrections (default 20)")
+    parser.add_argument("--acceleration", choices=("cw", "truth"), default="cw",
+                        help="acceleration constraints as the CW PVA row of the truth state (default) or as its"
+                             " two-body acceleration")
+    parser.add_argument("--jacobian", choices=("cw", "fd"), default="cw",
+                        help="corrector: the CW B matrix (default) or finite differences of the truth model")
+
+
+def _burn_table(title, burns, unit, out, other=None):
+    w = max([len(b.name) for b in burns] + [4])
+    print(f"\n{title}  [{unit}/s, burn components]", file=out)
+    head = f"{'burn'.ljust(w)} {'time [s]':>10} {'dvx':>11} {'dvy':>11} {'dvz':>11} {'|dv|':>10}"
+    if other is not None:
+        head += f" {'change':>10}"
+    print(head, file=out)
+    for k, b in enumerate(burns):
+        line = f"{b.name.ljust(w)} {b.time:10.2f} {b.dv[0]:11.4f} {b.dv[1]:11.4f} {b.dv[2]:11.4f} {b.magnitude:10.4f}"
+        if other is not None:
+            line += f" {float(((b.dv - other[k].dv) ** 2).sum() ** 0.5):10.4f}"
+        print(line, file=out)
+    print(f"{'total'.ljust(w)} {'':10} {'':11} {'':11} {'':11} {sum(b.magnitude for b in burns):10.4f}", file=out)
+
+
+def _miss_table(title, result, out):
+    lw = max([len(m.label) for m in result.misses] + [10])
+    print(f"\n{title}", file=out)
+    print(f"{'constraint'.ljust(lw)} {'target':>12} {'achieved':>16} {'miss':>12}  unit", file=out)
+    for m in result.misses:
+        print(f"{m.label.ljust(lw)} {m.target:12.6g} {m.achieved:16.9g} {m.miss:12.4e}  {m.unit}", file=out)
+    u = result.length_unit
+    err = result.terminal_error
+    print(
+        f"terminal state error at t = {result.final_time:.2f} s (two-body − CW): "
+        f"[{', '.join(f'{v:.4g}' for v in err[:3])}] {u}, [{', '.join(f'{v:.4g}' for v in err[3:])}] {u}/s",
+        file=out,
+    )
+
+
+def run(args) -> int:
+    """Run ``rpoplan verify``; RpoplanError propagates to the CLI's handler."""
+    from .._exact import solve_exact
+    from .._scenario import load_scenario
+    from . import iterate, verify
+
+    sc = load_scenario(args.problem)
+    plan = solve_exact(sc)
+    out = sys.stdout
+    if args.iterate:
+        res = iterate(plan, tol=args.tol, max_iter=args.max_iter, jacobian=args.jacobian, frame=args.frame,
+                      acceleration=args.acceleration)
+        cw = res.cw
+    else:
+        res = None
+        cw = verify(plan, frame=args.frame, acceleration=args.acceleration)
+    if args.json:
+        if res is not None:
+            print(json.dumps(res.to_dict(), indent=2), file=out)
+        else:
+            print(json.dumps({"length_unit": sc.length_unit, "frame": args.frame, "cw": cw.to_dict()}, indent=2), file=out)
+        return 0
+    u = sc.length_unit
+    print(f"{sc.name}  [two-body truth model, {args.frame} frame, μ and R from WGS 84]", file=out)
+    _burn_table("CW plan (exact MM_CW_TGT)", cw.burns, u, out)
+    _miss_table("CW plan in the two-body model", cw, out)
+    if res is not None:
+        print(f"\niterative targeting ({res.jacobian} Jacobian, tol {res.tol:g} {u}, {u}/s):"
+              f" {res.iterations} corrections", file=out)
+        print("max |residual|/tolerance: " + " -> ".join(f"{v:.3g}" for v in res.scaled_history), file=out)
+        _burn_table("corrected plan", res.corrected.burns, u, out, other=cw.burns)
+        _miss_table("corrected plan in the two-body model", res.corrected, out)
+    print(f"\n(lengths in {u}, speeds in {u}/s, angles as in the scenario)", file=out)
+    return 0

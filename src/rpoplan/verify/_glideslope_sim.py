@@ -1,0 +1,344 @@
+"""Closed-loop glideslope simulation in two-body dynamics (Zanetti & Clark, "Guidance laws comparison").
+
+The paper flies both laws with "the guidance law … called each second and …
+driven by perfect navigation", the simulation using "nonlinear dynamics
+assuming central gravity only".  Here:
+
+* Truth: the chaser's two-body motion relative to the circular target
+  (:class:`rpoplan.verify.TruthModel`), navigated in the rectilinear LVLH
+  frame — the frame in which the glideslope is a straight line (the papers'
+  x along the target's velocity, z down).
+* Guidance calls at t_k = t₀ + kΔ (Δ = ``interval``, 1 s by default); the
+  last interval is shortened to end at the transfer time.
+* RPOP: at each call the reference is recomputed from the current range and
+  one impulse puts the vehicle on it at the next call
+  (:func:`rpoplan.glideslope.rpop_impulse`, CW targeting over Δ); the vehicle
+  coasts in between.  Δv = Σ‖Δv_k‖, ∫uᵀu = Σ‖Δv_k‖²/Δ (each impulse spread over
+  its interval, the accounting of :func:`rpoplan.glideslope.rpop_impulsive_budget`).
+* Optimal: at each call (u_r*, u_t*) from the closed form re-solved from the
+  current range, range rate and time to go (:meth:`OptimalLaw.command`,
+  eqs. 43, 47 and 35), plus the PD inner loop of eqs. (57)–(59)::
+
+      u_r = u_r* − 2ω ṫ − 3ω² sinθ cosθ t
+      u_t = u_t* − 3ω² cos²θ t − k_p t − k_d ṫ
+      u_y = −k_y ẏ
+
+  held constant in the LVLH frame until the next call (zero-order hold).
+  Δv = Σ‖u_k‖ Δ_k, ∫uᵀu = Σ‖u_k‖² Δ_k.
+
+(r, t) are the docking-port range along and offset across the line of
+approach (eqs. 5–6), all in SI.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .._errors import ConvergenceError, ScenarioError
+from ._frames import CircularOrbit, _lvc_to_relative, _relative_to_lvc
+from ._truth import TruthModel
+
+__all__ = ["SimulationResult", "PDGains", "simulate_glideslope", "LAWS"]
+
+#: Accepted values of ``law``.
+LAWS = ("rpop", "optimal")
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """Gains of the inner loop of Zanetti & Clark eqs. (57)–(59).
+
+    The paper leaves them as design parameters.  The defaults give the
+    transversal loop a natural frequency ω_n = 0.1 rad/s at damping ζ = 0.7
+    (k_p = ω_n², k_d = 2ζω_n): ω_n Δ = 0.1 keeps the sampled loop well damped
+    at a 1-s guidance interval, and the loop is ~90 times faster than the
+    orbit.  The zero-order hold leaves a transversal bias of about
+    (du_t/dt) Δ/2 / k_p — 0.2 mm on the paper's R-bar approach.  ẏ is damped
+    with a 10-s time constant.
+
+    Attributes
+    ----------
+    kp : float
+        1/s².
+    kd, ky : float
+        1/s.
+    """
+
+    kp: float = 0.1**2
+    kd: float = 2 * 0.7 * 0.1
+    ky: float = 0.1
+
+    def __post_init__(self):
+        for k in ("kp", "kd", "ky"):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ScenarioError(f"gain {k} must be a finite number ≥ 0, got {v!r}", field=f"gains.{k}")
+
+
+@dataclass
+class SimulationResult:
+    """A closed-loop glideslope simulation (SI units).
+
+    Attributes
+    ----------
+    law : str
+        ``"rpop"`` or ``"optimal"``.
+    times : ndarray, shape (k + 1,)
+        Guidance call times and the final time, s (from 0).
+    states : ndarray, shape (k + 1, 6)
+        Rectilinear LVLH states [x, y, z, ẋ, ẏ, ż] at ``times`` (m, m/s),
+        before the call's burn.
+    controls : ndarray, shape (k, 3)
+        RPOP: the impulse of each call, m/s; optimal: the acceleration held
+        over each interval, m/s² (LVLH x, y, z).
+    total_dv : float
+        m/s.
+    integrated_u2 : float
+        ∫uᵀu dt, m²/s³.
+    duration : float
+        Transfer time flown, s.
+    final_range, final_range_rate : float
+        Docking-port range (m) and range rate (m/s) along the line at the end.
+    problem : GlideslopeProblem
+    truth : TruthModel
+    """
+
+    law: str
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    total_dv: float
+    integrated_u2: float
+    duration: float
+    final_range: float
+    final_range_rate: float
+    problem: Any = field(repr=False)
+    truth: TruthModel = field(repr=False)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "law": self.law,
+            "total_dv": self.total_dv,
+            "integrated_u2": self.integrated_u2,
+            "duration": self.duration,
+            "final_range": self.final_range,
+            "final_range_rate": self.final_range_rate,
+            "guidance_calls": int(self.controls.shape[0]),
+            "unit": {"total_dv": "m/s", "integrated_u2": "m^2/s^3", "duration": "s",
+                     "final_range": "m", "final_range_rate": "m/s"},
+        }
+
+
+class _Progress:
+    """A one-line text progress bar on stderr."""
+
+    def __init__(self, total: float, enabled: bool, label: str):
+        self.total, self.enabled, self.label = total, enabled, label
+        self.last = -1
+
+    def update(self, done: float) -> None:
+        if not self.enabled:
+            return
+        pct = int(100 * min(done / self.total, 1.0))
+        if pct != self.last:
+            self.last = pct
+            bar = "#" * (pct // 4)
+            print(f"\r{self.label} [{bar:<25}] {pct:3d}%", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr, flush=True)
+
+
+def _problem_and_orbit(scenario):
+    from ..glideslope import GlideslopeProblem
+
+    if isinstance(scenario, GlideslopeProblem):
+        return scenario, CircularOrbit.from_mean_motion(scenario.omega)
+    ext = getattr(scenario, "extensions", None)
+    if ext is None or "glideslope" not in ext:
+        raise ScenarioError(
+            "the scenario has no [glideslope] table; add one (theta_deg, r0, rf, rdotf, …) or pass a"
+            " GlideslopeProblem",
+            field="glideslope",
+        )
+    return ext["glideslope"], CircularOrbit.from_target(scenario.target)
+
+
+def _controlled_rhs(tm: TruthModel, u_lvlh: np.ndarray):
+    """Two-body relative RHS plus an acceleration fixed in the rectilinear LVLH frame."""
+    base, _ = tm._rhs()
+    w, ep = tm.orbit.omega, tm.orbit.epoch
+    # LVLH (x, y, z) → target basis (r̂, x̂, ŷ): a_r = −u_z, a_x = u_x, a_y = u_y.
+    a_r, a_x, a_y = -float(u_lvlh[2]), float(u_lvlh[0]), float(u_lvlh[1])
+    cos, sin = math.cos, math.sin
+
+    def rhs(t, y):
+        d = base(t, y)
+        u = w * (t - ep)
+        c, s = cos(u), sin(u)
+        d[3] += a_r * c - a_x * s
+        d[4] += a_r * s + a_x * c
+        d[5] -= a_y
+        return d
+
+    return rhs
+
+
+def simulate_glideslope(
+    scenario,
+    law: str = "rpop",
+    interval: float | None = None,
+    *,
+    progress: bool = False,
+    gains: PDGains | None = None,
+    duration: float | None = None,
+    truth_options: dict | None = None,
+) -> SimulationResult:
+    """Fly a glideslope law in closed loop in two-body dynamics.
+
+    Parameters
+    ----------
+    scenario : Scenario or GlideslopeProblem
+        A scenario with a ``[glideslope]`` table (its target orbit sets R and
+        ω), or the problem itself (Earth, radius from its ω).
+    law : {"rpop", "optimal"}
+    interval : float, optional
+        Guidance period Δ, s; default the problem's ``guidance_interval`` (1 s).
+    progress : bool
+        Draw a progress bar on stderr.
+    gains : PDGains, optional
+        Inner-loop gains of eqs. (57)–(59) (optimal law).
+    duration : float, optional
+        Transfer time of the optimal law, s; default the problem's, else the
+        RPOP transfer time (eq. 22).
+    truth_options : dict, optional
+        Passed to :class:`TruthModel` (``rtol``, ``atol_position``, …).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ScenarioError
+        Unknown law, non-positive interval, or an interval longer than the
+        transfer time.
+    """
+    from ..dynamics import cw_stm
+    from ..glideslope import OptimalLaw, rpop_impulse, rpop_reference
+
+    if law not in LAWS:
+        raise ScenarioError(f"unknown law {law!r}; use 'rpop' or 'optimal'", field="law")
+    prob, orbit = _problem_and_orbit(scenario)
+    if not math.isclose(orbit.omega, prob.omega, rel_tol=1e-9):
+        raise ScenarioError("the glideslope problem's mean motion differs from the target's", field="glideslope")
+    dt = float(prob.guidance_interval if interval is None else interval)
+    if not (math.isfinite(dt) and dt > 0):
+        raise ScenarioError(f"the guidance interval must be finite and > 0 s, got {interval!r}", field="interval")
+    gains = PDGains() if gains is None else gains
+    tm = TruthModel(orbit, frame="rectilinear", **(truth_options or {}))
+    th, w = prob.theta, prob.omega
+    off = np.asarray(prob.offset, dtype=float)
+    e_r = np.array([math.cos(th), math.sin(th)])  # (x, z)
+    e_t = np.array([-math.sin(th), math.cos(th)])
+    ref0 = rpop_reference(th, w, prob.r0, prob.rf, prob.rdotf, offset_z=off[1])
+    T = ref0.duration if law == "rpop" else float(duration or prob.duration or ref0.duration)
+    if dt > T:
+        raise ScenarioError(
+            f"the guidance interval {dt:g} s is longer than the transfer time {T:.6g} s; give an interval ≤ the"
+            " transfer time (the paper calls guidance every 1 s)",
+            field="interval",
+        )
+
+    s = np.zeros(6)
+    s[[0, 2]] = off + prob.r0 * e_r
+    s[[3, 5]] = prob.rdot0 * e_r
+    y = _lvc_to_relative(orbit, 0.0, s, "rectilinear")
+    atol = np.array([tm.atol_position] * 3 + [tm.atol_velocity] * 3)
+    base, _ = tm._rhs()
+    idx = [0, 2, 3, 5]
+    C = cw_stm(w, dt)[np.ix_(idx, idx)]
+    opt = OptimalLaw.for_offset(th, w, off[1]) if law == "optimal" else None
+
+    times, states, controls = [0.0], [s.copy()], []
+    dv_sum = u2_sum = 0.0
+    t = 0.0
+    bar = _Progress(T, progress, f"glideslope {law}")
+    n_rhs = 0
+    end_tol = 1e-9 * max(T, 1.0)
+    while T - t > end_tol:
+        s = _relative_to_lvc(orbit, t, y, "rectilinear")
+        xz, vxz = s[[0, 2]], s[[3, 5]]
+        if law == "rpop":
+            r_now = float((xz - off) @ e_r)
+            if r_now - prob.rf <= 1e-9 * prob.r0:
+                break
+            dv2, t_go = rpop_impulse(th, w, s[idx], prob.rf, prob.rdotf, dt, offset=tuple(off), stm=C)
+            if t_go <= end_tol:
+                break
+            step = min(dt, t_go)
+            u = np.array([dv2[0], 0.0, dv2[1]])
+            s2 = s.copy()
+            s2[3:] += u  # rectilinear: an LVLH impulse adds exactly to (ẋ, ẏ, ż)
+            y = _lvc_to_relative(orbit, t, s2, "rectilinear")
+            mag = float(np.linalg.norm(u))
+            dv_sum += mag
+            u2_sum += mag * mag / dt
+            rhs = base
+            T_eff = t + step
+        else:
+            step = min(dt, T - t)
+            r, tt = (xz - off) @ e_r, (xz - off) @ e_t
+            rd, td = vxz @ e_r, vxz @ e_t
+            ur_s, ut_s = opt.command(float(r), float(rd), T - t, prob.rf, prob.rdotf)
+            sc_ = math.sin(th) * math.cos(th)
+            ur = ur_s - 2 * w * td - 3 * w * w * sc_ * tt  # eq. (57)
+            ut = ut_s - 3 * w * w * math.cos(th) ** 2 * tt - gains.kp * tt - gains.kd * td  # eq. (58)
+            uy = -gains.ky * s[4]  # eq. (59)
+            uxz = ur * e_r + ut * e_t  # eqs. (7)–(8)
+            u = np.array([uxz[0], uy, uxz[1]])
+            mag = float(np.linalg.norm(u))
+            dv_sum += mag * step
+            u2_sum += mag * mag * step
+            rhs = _controlled_rhs(tm, u)
+            T_eff = t + step
+        sol = solve_ivp(rhs, (t, T_eff), y, method=tm.method, rtol=tm.rtol, atol=atol)
+        if sol.status != 0:
+            raise ConvergenceError(f"two-body integration failed at t = {t:.3f} s: {sol.message}")
+        n_rhs += sol.nfev
+        y = sol.y[:, -1]
+        t = T_eff
+        controls.append(u)
+        times.append(t)
+        states.append(_relative_to_lvc(orbit, t, y, "rectilinear"))
+        bar.update(t)
+        if law == "rpop" and step < dt:
+            break
+    bar.close()
+    s = states[-1]
+    r_f = float((s[[0, 2]] - off) @ e_r)
+    rd_f = float(s[[3, 5]] @ e_r)
+    return SimulationResult(
+        law=law, times=np.array(times), states=np.array(states), controls=np.array(controls).reshape(-1, 3),
+        total_dv=dv_sum, integrated_u2=u2_sum, duration=t, final_range=r_f, final_range_rate=rd_f,
+        problem=prob, truth=tm, info={"interval": dt, "n_rhs": n_rhs},
+    )
+
+
+def _bench_scenarios():
+    """(name, problem, law) of the benchmark: the paper's 3000-s V-bar approach at 1 Hz, both laws."""
+    from pathlib import Path
+
+    from .._scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[3]
+    sc = load_scenario(root / "problems" / "glideslope-vbar-shuttle.toml")
+    return [("V-bar 300 ft, 3000 s", sc, "rpop"), ("V-bar 300 ft, 3000 s", sc, "optimal")]

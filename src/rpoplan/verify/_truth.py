@@ -1,0 +1,244 @@
+"""Truth model: a chaser in two-body (central gravity) motion about a circular target.
+
+The chaser obeys r̈_c = −μ r_c/|r_c|³; the target's circular orbit is known in
+closed form (:func:`rpoplan.verify._frames.target_state`).  The integrated
+variable is the chaser's position relative to the target in inertial
+components, ρ = r_c − r_t (Encke's formulation): the physics is exactly two-body
+but the tolerances act on the relative state, which is what the constraints
+measure.  The differential gravity is evaluated without cancellation
+(Battin, *An Introduction to the Mathematics and Methods of Astrodynamics*,
+1999, §8.3)::
+
+    ρ̈ = −μ r_c/|r_c|³ + μ r_t/R³ = −μ/|r_c|³ (ρ − f r_t),
+    q = (2 r_t·ρ + ρ·ρ)/R²,   |r_c|² = R² (1 + q),   f = (1 + q)^{3/2} − 1 = expm1(1.5 log1p q).
+
+Integration: :func:`scipy.integrate.solve_ivp`, DOP853 (8th order), relative
+tolerance 1e-13, absolute 1e-10 m and 1e-13 m/s by default (the paper's
+example then agrees with a Kepler's-equation solution to ~2.5e-6 m after
+5.7 h); each coast arc ends exactly at the next burn.  Impulses are applied in the frame of
+:func:`rpoplan.verify._frames.impulse_axes`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .._errors import ConvergenceError, ScenarioError
+from ._frames import (
+    CircularOrbit,
+    _basis,
+    _impulse_basis,
+    _lvc_to_relative,
+    _relative_to_lvc,
+    check_frame,
+)
+
+__all__ = ["TruthModel", "TruthTrajectory"]
+
+
+class _ChaserHitBody(Exception):
+    def __init__(self, t: float):
+        self.t = t
+
+
+@dataclass(frozen=True)
+class TruthTrajectory:
+    """States of a truth-model propagation (SI).
+
+    Attributes
+    ----------
+    times : ndarray, shape (m,)
+        s.  At a burn's time the state is post-burn.
+    states : ndarray, shape (m, 6)
+        Relative LVC states [x, y, z, ẋ, ẏ, ż], m and m/s, in ``frame``.
+    relative : ndarray, shape (m, 6)
+        Inertial relative states [ρ, ρ̇] = chaser − target, m and m/s.
+    frame : str
+    n_rhs : int
+        Right-hand-side evaluations used.
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    relative: np.ndarray
+    frame: str
+    n_rhs: int
+
+
+@dataclass(frozen=True)
+class TruthModel:
+    """Two-body truth model for a chaser near a target in circular orbit.
+
+    Attributes
+    ----------
+    orbit : CircularOrbit
+        The target's orbit (radius, μ, body radius).
+    frame : {"curvilinear", "rectilinear"}
+        Relative frame of the input/output states and of the burn components.
+    rtol : float
+        Relative tolerance of the integrator.
+    atol_position, atol_velocity : float
+        Absolute tolerances, m and m/s.
+    method : str
+        :func:`solve_ivp` method (DOP853 by default; an explicit 8th-order
+        Runge-Kutta is the efficient choice at tight tolerances).
+    """
+
+    orbit: CircularOrbit
+    frame: str = "curvilinear"
+    rtol: float = 1e-13
+    atol_position: float = 1e-10
+    atol_velocity: float = 1e-13
+    method: str = "DOP853"
+
+    def __post_init__(self):
+        if not isinstance(self.orbit, CircularOrbit):
+            raise ScenarioError(
+                f"orbit must be a CircularOrbit, got {type(self.orbit).__name__}; build one with"
+                " CircularOrbit.from_period(...) or TruthModel.from_scenario(...)",
+                field="orbit",
+            )
+        check_frame(self.frame)
+        for name in ("rtol", "atol_position", "atol_velocity"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ScenarioError(f"{name} must be a finite number > 0, got {v!r}", field=name)
+
+    @classmethod
+    def from_scenario(cls, scenario, frame: str = "curvilinear", **options) -> "TruthModel":
+        """Truth model of a scenario's target (inertial epoch at the scenario's t0)."""
+        return cls(orbit=CircularOrbit.from_target(scenario.target, epoch=scenario.t0), frame=frame, **options)
+
+    # ------------------------------------------------------------------ dynamics
+    def _rhs(self):
+        R = self.orbit.radius
+        mu = self.orbit.mu
+        w = self.orbit.omega
+        ep = self.orbit.epoch
+        R2 = R * R
+        k0 = mu / (R2 * R)
+        cos, sin, expm1, log1p = math.cos, math.sin, math.expm1, math.log1p
+
+        def rhs(t, y):
+            px, py, pz, vx, vy, vz = y
+            u = w * (t - ep)
+            rx, ry = R * cos(u), R * sin(u)
+            q = (2.0 * (rx * px + ry * py) + px * px + py * py + pz * pz) / R2
+            f = expm1(1.5 * log1p(q))  # (1+q)^{3/2} − 1
+            k = -k0 / (1.0 + f)  # −μ/|r_c|³
+            return [vx, vy, vz, k * (px - f * rx), k * (py - f * ry), k * pz]
+
+        rb = self.orbit.body_radius
+
+        def surface(t, y):
+            u = w * (t - ep)
+            rx, ry = R * cos(u), R * sin(u)
+            px, py, pz = y[0], y[1], y[2]
+            return math.sqrt((rx + px) ** 2 + (ry + py) ** 2 + pz * pz) - rb
+
+        surface.terminal = True
+        surface.direction = -1
+        return rhs, surface
+
+    def _coast(self, rhs, surface, t_a, t_b, y, dense=False):
+        atol = np.array([self.atol_position] * 3 + [self.atol_velocity] * 3)
+        sol = solve_ivp(
+            rhs, (t_a, t_b), y, method=self.method, rtol=self.rtol, atol=atol,
+            dense_output=dense, events=surface,
+        )
+        if sol.status == 1:
+            raise _ChaserHitBody(float(sol.t_events[0][0]))
+        if sol.status != 0:
+            raise ConvergenceError(f"two-body integration from t = {t_a} s to {t_b} s failed: {sol.message}")
+        return sol
+
+    def propagate(self, t0: float, s0, times, burn_times=(), burn_dvs=()) -> TruthTrajectory:
+        """Propagate a relative state through impulsive burns in two-body dynamics.
+
+        Same convention as :func:`rpoplan.dynamics.propagate` (Dannemiller
+        eq. 1): ``s0`` is the pre-burn state at ``t0``; a state at a burn's
+        time is post-burn.
+
+        Parameters
+        ----------
+        t0 : float
+            s.
+        s0 : array_like, shape (6,)
+            Relative LVC state in m, m/s.
+        times : array_like, shape (m,)
+            Output times ≥ t0, s.
+        burn_times : sequence of float
+            Increasing, ≥ t0, s.
+        burn_dvs : sequence of array_like, shape (3,)
+            Burn components along :func:`impulse_axes`, m/s.
+
+        Returns
+        -------
+        TruthTrajectory
+
+        Raises
+        ------
+        ScenarioError
+            Bad times or shapes, or the chaser's trajectory enters the body.
+        ConvergenceError
+            The integrator failed.
+        """
+        t0 = float(t0)
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        s0 = np.asarray(s0, dtype=float).reshape(6)
+        bt = np.asarray(burn_times, dtype=float).reshape(-1)
+        dv = np.asarray(burn_dvs, dtype=float).reshape(-1, 3)
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(s0)) and np.all(np.isfinite(dv))):
+            raise ScenarioError("times, initial state and burns must be finite", field="s0")
+        if np.any(times < t0):
+            raise ScenarioError(f"output times must be ≥ t0 = {t0} s", field="times")
+        if bt.size != dv.shape[0]:
+            raise ScenarioError(f"{bt.size} burn times but {dv.shape[0]} Δv vectors", field="burn_dvs")
+        if np.any(bt < t0) or np.any(np.diff(bt) <= 0):
+            raise ScenarioError(f"burn times must be increasing and ≥ t0 = {t0} s", field="burn_times")
+        rhs, surface = self._rhs()
+        y = _lvc_to_relative(self.orbit, t0, s0, self.frame)
+        rel_out = np.full((times.size, 6), np.nan)
+        order = np.argsort(times, kind="stable")
+        ts = times[order]
+        t_cur = t0
+        n_rhs = 0
+        # Segment ends: each burn, then the last output time.
+        ends = list(bt) + [max(float(ts[-1]) if ts.size else t0, bt[-1] if bt.size else t0)]
+        try:
+            for k, t_end in enumerate(ends):
+                is_burn = k < bt.size
+                # Outputs on [t_cur, t_end) (or [t_cur, t_end] on the last arc).
+                hi = np.searchsorted(ts, t_end, side="left" if is_burn else "right")
+                lo = np.searchsorted(ts, t_cur, side="left")
+                sel = np.arange(lo, hi)
+                at_start = sel[ts[sel] == t_cur]
+                rel_out[order[at_start]] = y
+                inner = sel[(ts[sel] > t_cur) & (ts[sel] < t_end)]
+                at_end = sel[(ts[sel] == t_end) & (ts[sel] > t_cur)]  # last arc only
+                if t_end > t_cur:
+                    sol = self._coast(rhs, surface, t_cur, t_end, y, dense=inner.size > 0)
+                    n_rhs += sol.nfev
+                    if inner.size:
+                        # Interior outputs from the 7th-order dense output; the arc's end is
+                        # the integrator's own last step.
+                        rel_out[order[inner]] = sol.sol(ts[inner]).T
+                    y = sol.y[:, -1].copy()
+                    rel_out[order[at_end]] = y
+                t_cur = t_end
+                if is_burn:
+                    E = _basis(self.orbit, t_cur)
+                    M = _impulse_basis(E @ y[0:3], self.orbit.radius, self.frame)
+                    y[3:6] += E.T @ (M @ dv[k])
+        except _ChaserHitBody as hit:
+            raise ScenarioError(
+                f"the chaser's two-body trajectory enters the body (radius {self.orbit.body_radius / 1000:.1f} km)"
+                f" at t = {hit.t:.1f} s; check the initial state, the burns and their unit",
+                field="burns",
+            ) from None
+        states = _relative_to_lvc(self.orbit, times, rel_out, self.frame)
+        return TruthTrajectory(times=times, states=states, relative=rel_out, frame=self.frame, n_rhs=n_rhs)

@@ -1,0 +1,55 @@
+"""``rpoplan verify`` on the command line."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from rpoplan.cli import main
+
+from conftest import PROBLEMS
+
+NUMEX = str(PROBLEMS / "dannemiller-numerical-example.toml")
+
+
+def test_verify_prints_misses_with_units(capsys):
+    assert main(["verify", NUMEX]) == 0
+    out = capsys.readouterr().out
+    assert "z@NSR" in out and "ft/s^2" in out and "terminal state error" in out
+    assert "corrected" not in out
+
+
+def test_verify_iterate_json_schema(capsys):
+    assert main(["verify", NUMEX, "--iterate", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {"burns", "misses"} <= set(d["cw"])
+    assert {"burns", "total_dv", "misses"} <= set(d["corrected"])
+    assert d["iterations"] == len(d["residual_history"]) - 1 >= 1
+    assert len(d["residual_history"][0]) == len(d["cw"]["misses"]) == 10
+    assert all(abs(m["miss"]) <= 1e-3 for m in d["corrected"]["misses"] if m["unit"] in ("ft", "ft/s"))
+    assert d["length_unit"] == "ft"
+
+
+def test_verify_json_without_iterate(capsys):
+    assert main(["verify", NUMEX, "--json", "--frame", "rectilinear"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["frame"] == "rectilinear" and "iterations" not in d
+
+
+def test_verify_errors_are_one_line(capsys, tmp_path):
+    assert main(["verify", str(tmp_path / "missing.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rpoplan: error:") and err.count("\n") == 1
+    # An iteration limit is reported, not a traceback.
+    assert main(["verify", NUMEX, "--iterate", "--max-iter", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "max_iter = 1" in err and err.count("\n") == 1
+
+
+def test_verify_cli_imports_lightly():
+    code = (
+        "import sys, rpoplan.verify._cli, rpoplan.verify; "
+        "bad = [m for m in ('cvxpy', 'matplotlib') if m in sys.modules]; assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,0 +1,91 @@
+"""Closed-loop glideslope flights in two-body dynamics against Zanetti & Clark's published figures."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rpoplan import ScenarioError, load_scenario
+from rpoplan.verify import PDGains, simulate_glideslope
+
+from conftest import PROBLEMS
+
+# Zanetti & Clark, "Guidance laws comparison": total Δv (m/s) and ∫uᵀu (printed "mm/s²" for the
+# V-bar, "m/s²" for the R-bar; the quantity is m²/s³), guidance every 1 s, central gravity.
+PAPER = {
+    ("vbar", "rpop"): (0.2372, 0.9433e-3),
+    ("vbar", "optimal"): (0.2235, 0.0168e-3),
+    ("rbar", "rpop"): (1.021, 0.24),
+    ("rbar", "optimal"): (1.187, 0.0012),
+}
+FILES = {"vbar": "glideslope-vbar-shuttle.toml", "rbar": "glideslope-rbar-cygnus.toml"}
+
+
+@pytest.fixture(scope="module")
+def scenarios():
+    return {k: load_scenario(PROBLEMS / f) for k, f in FILES.items()}
+
+
+@pytest.fixture(scope="module")
+def runs(scenarios):
+    return {(k, law): simulate_glideslope(scenarios[k], law=law) for k in FILES for law in ("rpop", "optimal")}
+
+
+@pytest.mark.parametrize("case", list(PAPER))
+def test_reproduces_the_papers_dv(runs, case):
+    res = runs[case]
+    dv, u2 = PAPER[case]
+    assert res.total_dv == pytest.approx(dv, rel=0.01)
+    # ∫uᵀu is printed to 4 digits for the V-bar, 1–2 for the R-bar: 1 % and half a last digit.
+    rel = 0.01 if case[0] == "vbar" else 0.5 * (0.01 if case[1] == "rpop" else 0.0001) / u2
+    assert res.integrated_u2 == pytest.approx(u2, rel=rel)
+
+
+@pytest.mark.parametrize("case", list(PAPER))
+def test_meets_the_boundary_conditions(runs, case):
+    res = runs[case]
+    prob = res.problem
+    # Docking-port range and rate at the end: mm and 0.01 mm/s in two-body motion (guidance is CW-based).
+    assert res.final_range == pytest.approx(prob.rf, abs=1e-3)
+    assert res.final_range_rate == pytest.approx(prob.rdotf, abs=1e-5)
+    # It stays on the line of approach: transversal offset under 0.5 mm all along (the optimal
+    # law's zero-order hold leaves ~0.1 mm on the R-bar, see PDGains).
+    th = prob.theta
+    e_t = np.array([-math.sin(th), math.cos(th)])
+    assert np.max(np.abs(res.states[:, [0, 2]] @ e_t)) < 5e-4
+    assert res.duration == pytest.approx(3000.0 if case[0] == "vbar" else 1791.14, abs=0.01)
+    assert res.controls.shape == (len(res.times) - 1, 3)
+
+
+def test_rpop_in_two_body_matches_the_cw_budget(scenarios, runs):
+    from rpoplan.glideslope import rpop_impulsive_budget
+
+    for k in FILES:
+        cw = rpop_impulsive_budget(scenarios[k].extensions["glideslope"])
+        # At 300 ft / 250 m from the target CW is accurate to ~r/R ≈ 1e-5.
+        assert runs[(k, "rpop")].total_dv == pytest.approx(cw.total_dv, rel=1e-4)
+
+
+def test_guidance_interval_longer_than_the_horizon_is_an_error(scenarios):
+    with pytest.raises(ScenarioError, match="longer than the transfer time") as ei:
+        simulate_glideslope(scenarios["rbar"], law="optimal", interval=2000.0)
+    assert ei.value.field == "interval"
+    with pytest.raises(ScenarioError, match="> 0"):
+        simulate_glideslope(scenarios["vbar"], interval=0.0)
+    with pytest.raises(ScenarioError, match="law"):
+        simulate_glideslope(scenarios["vbar"], law="pid")
+    with pytest.raises(ScenarioError, match="glideslope"):
+        simulate_glideslope(load_scenario(PROBLEMS / "dannemiller-numerical-example.toml"))
+    with pytest.raises(ScenarioError, match="gain"):
+        PDGains(kp=-1.0)
+
+
+def test_progress_bar_and_coarser_guidance(scenarios, capsys):
+    res = simulate_glideslope(scenarios["vbar"], law="optimal", interval=10.0, progress=True)
+    err = capsys.readouterr().err
+    assert "100%" in err and "glideslope optimal" in err
+    assert len(res.times) == 301
+    # Zero-order hold over 10 s instead of 1 s changes the optimal Δv by well under 1 %.
+    assert res.total_dv == pytest.approx(0.2235, rel=0.01)
