@@ -1,0 +1,76 @@
+"""Fixed-direction (glideslope) guidance laws of Zanetti & Clark.
+
+Two laws that keep a chaser on a straight line of approach to a target in a
+circular orbit (Clohessy-Wiltshire dynamics):
+
+* the Space Shuttle RPOP glideslope (:func:`rpop_reference`,
+  :func:`rpop_impulse`), purely transversal thrust, flown with one impulse
+  per guidance call;
+* the optimal law minimising ½∫uᵀu dt (:class:`OptimalLaw`,
+  :func:`optimal_solution`), with its state transition matrix by
+  Cayley–Hamilton (:class:`CayleyHamilton`), ``expm`` or the analytic V-bar /
+  R-bar forms (:func:`stm`).
+
+:func:`solve_qp` solves the discretised problem with qpsolvers (Clarabel,
+OSQP) or cvxpy; :func:`compare_laws` gives both laws' Δv and ∫uᵀu.  Lengths
+are metres, times seconds, angles radians; see docs/glideslope.md.
+"""
+
+from ._compare import Comparison, LawBudget, compare_laws, optimal_budget, rpop_budget, rpop_impulsive_budget
+from ._geometry import accel_to_lvlh, from_lvlh, radial_unit, required_transversal_accel, to_lvlh, transversal_unit
+from ._optimal import (
+    CayleyHamilton,
+    OptimalLaw,
+    OptimalSolution,
+    ch_coefficients,
+    eigenvalues,
+    optimal_solution,
+    phi_rl_inv_rbar,
+    phi_rl_inv_vbar,
+    state_costate_matrix,
+    stm,
+    stm_expm,
+    stm_rbar,
+    stm_vbar,
+)
+from ._qp import QP_SOLVERS, QPResult, build_qp, solve_qp
+from ._rpop import RpopReference, rpop_impulse, rpop_reference, rpop_transfer_time
+from ._scenario import GlideslopeProblem, parse_glideslope
+
+__all__ = [
+    "GlideslopeProblem",
+    "parse_glideslope",
+    "to_lvlh",
+    "from_lvlh",
+    "radial_unit",
+    "transversal_unit",
+    "accel_to_lvlh",
+    "required_transversal_accel",
+    "RpopReference",
+    "rpop_reference",
+    "rpop_transfer_time",
+    "rpop_impulse",
+    "state_costate_matrix",
+    "eigenvalues",
+    "ch_coefficients",
+    "CayleyHamilton",
+    "stm",
+    "stm_expm",
+    "stm_vbar",
+    "stm_rbar",
+    "phi_rl_inv_vbar",
+    "phi_rl_inv_rbar",
+    "OptimalLaw",
+    "OptimalSolution",
+    "optimal_solution",
+    "QP_SOLVERS",
+    "QPResult",
+    "build_qp",
+    "solve_qp",
+    "LawBudget",
+    "Comparison",
+    "compare_laws",
+    "rpop_budget",
+    "rpop_impulsive_budget",
+    "optimal_budget",
+]

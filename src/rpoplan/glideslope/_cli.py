@@ -1,0 +1,139 @@
+"""``rpoplan glideslope PROBLEM.toml [--json] [--solver NAME] [--steps N] [--simulate] [--plot FILE]``.
+
+Prints the RPOP and optimal glideslope laws side by side and the discretised
+QP against the closed form.  Imports nothing heavy at import time; cvxpy is
+imported only with ``--solver cvxpy``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["configure", "run", "report"]
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the glideslope subcommand's arguments."""
+    parser.add_argument("problem", metavar="PROBLEM", help="scenario TOML file with a [glideslope] table")
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    parser.add_argument(
+        "--solver", default="clarabel", metavar="NAME", help="QP back-end: clarabel (default), osqp or cvxpy"
+    )
+    parser.add_argument("--steps", type=int, default=None, metavar="N", help="QP steps (default: the scenario's qp_steps)")
+    parser.add_argument(
+        "--simulate",
+        action="store_true",
+        help="also fly both laws in closed loop in two-body dynamics (guidance every guidance_interval s)",
+    )
+    parser.add_argument("--plot", metavar="FILE", help="write range and controls against time (.png, .svg or .pdf)")
+    parser.add_argument("--quiet", action="store_true", help="print nothing on success")
+    parser.epilog = (
+        "examples:\n  rpoplan glideslope problems/glideslope-vbar-shuttle.toml\n"
+        "  rpoplan glideslope problems/glideslope-rbar-cygnus.toml --simulate --plot rbar.png --json"
+    )
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+
+
+def report(problem, *, solver: str = "clarabel", steps: int | None = None, name: str = "") -> dict:
+    """Everything the command prints, as the JSON document."""
+    from ._compare import compare_laws
+    from ._qp import solve_qp
+
+    cmp_ = compare_laws(problem)
+    n = problem.qp_steps if steps is None else steps
+    qp = solve_qp(
+        problem.theta,
+        problem.omega,
+        problem.r0,
+        problem.rdot0,
+        problem.rf,
+        problem.rdotf,
+        cmp_.optimal.duration,
+        n,
+        solver=solver,
+        offset_z=problem.offset[1],
+    )
+    return {
+        "scenario": name,
+        "omega": problem.omega,
+        "length_unit": problem.length_unit,
+        "laws": {"rpop": cmp_.rpop.to_dict(), "optimal": cmp_.optimal.to_dict()},
+        "dv_saving_of_optimal": cmp_.dv_saving,
+        "qp": {
+            "n": qp.n,
+            "solver": qp.solver,
+            "status": qp.status,
+            "objective": qp.objective,
+            "closed_form_objective": qp.closed_form_objective,
+            "relative_error": qp.relative_error,
+            "max_u_error": qp.max_u_error,
+            "unit": {"objective": "m^2/s^3 (J = 1/2 integral of u^T u dt)", "max_u_error": "m/s^2"},
+        },
+    }
+
+
+def _print_table(doc: dict, out=sys.stdout) -> None:
+    r, o = doc["laws"]["rpop"], doc["laws"]["optimal"]
+    q = doc["qp"]
+    print(f"{doc['scenario']}  [omega = {doc['omega']:.6g} rad/s, scenario lengths in {doc['length_unit']}]", file=out)
+    print(f"\n{'':28} {'RPOP glideslope':>16} {'optimal':>16}", file=out)
+    print(f"{'duration [s]':28} {r['duration']:16.2f} {o['duration']:16.2f}", file=out)
+    print(f"{'total dv [m/s]':28} {r['total_dv']:16.5f} {o['total_dv']:16.5f}", file=out)
+    print(f"{'integral u^T u dt [m2/s3]':28} {r['integrated_u2']:16.5e} {o['integrated_u2']:16.5e}", file=out)
+    print(f"{'initial impulse [m/s]':28} {r['initial_impulse']:16.5f} {'-':>16}", file=out)
+    print(f"\ndv of the optimal law relative to RPOP: {-100 * doc['dv_saving_of_optimal']:+.2f} %", file=out)
+    print(
+        f"\nQP, N = {q['n']} ({q['solver']}, {q['status']}): J_N = {q['objective']:.10e}  "
+        f"J* = {q['closed_form_objective']:.10e}  (J_N - J*)/J* = {q['relative_error']:.3e}  [J = 1/2 int u^T u dt, m2/s3]",
+        file=out,
+    )
+
+
+def _print_simulation(sims: dict, out=sys.stdout) -> None:
+    r, o = sims["rpop"], sims["optimal"]
+    print("\nclosed loop in two-body dynamics (perfect navigation):", file=out)
+    print(f"{'':28} {'RPOP glideslope':>16} {'optimal':>16}", file=out)
+    print(f"{'guidance calls':28} {r['guidance_calls']:16d} {o['guidance_calls']:16d}", file=out)
+    print(f"{'total dv [m/s]':28} {r['total_dv']:16.5f} {o['total_dv']:16.5f}", file=out)
+    print(f"{'integral u^T u dt [m2/s3]':28} {r['integrated_u2']:16.5e} {o['integrated_u2']:16.5e}", file=out)
+    print(f"{'final range [m]':28} {r['final_range']:16.4f} {o['final_range']:16.4f}", file=out)
+    print(f"{'final range rate [m/s]':28} {r['final_range_rate']:16.5f} {o['final_range_rate']:16.5f}", file=out)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the scenario, compare the laws, print; RpoplanError propagates."""
+    from .. import cli as _main_cli
+    from .._errors import ScenarioError
+    from .._scenario import load_scenario
+
+    _main_cli.check_outputs(args)
+    sc = load_scenario(args.problem)
+    problem = sc.extensions.get("glideslope")
+    if problem is None:
+        raise ScenarioError("the scenario has no [glideslope] table", field="glideslope", source=str(args.problem))
+    doc = report(problem, solver=args.solver, steps=args.steps, name=sc.name)
+    sims = None
+    if args.simulate:
+        from ..verify import simulate_glideslope
+
+        show = not (args.quiet or args.json) and sys.stderr.isatty()
+        sims = {law: simulate_glideslope(sc, law, progress=show) for law in ("rpop", "optimal")}
+        doc["simulation"] = {law: res.to_dict() for law, res in sims.items()}
+    if args.json:
+        print(json.dumps(doc, indent=2))
+    elif not args.quiet:
+        _print_table(doc)
+        if sims:
+            _print_simulation(doc["simulation"])
+    if args.plot:
+        from .. import plotting
+        from ._compare import compare_laws
+
+        fig = plotting.plot_glideslope(compare_laws(problem), simulations=sims)
+        fig.suptitle(sc.name)
+        plotting.save_figure(fig, args.plot)
+        if not args.quiet:
+            print(f"figure written to {args.plot}", file=sys.stderr)
+    return 0

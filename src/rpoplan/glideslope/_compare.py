@@ -1,0 +1,174 @@
+"""Δv and ∫uᵀu of the two glideslope laws for one scenario (issue 4, item 5).
+
+Accounting (the one that reproduces the paper's figures, see docs/glideslope.md):
+
+* RPOP: the first guidance call puts the vehicle on the nominal with an
+  impulse |ṙ₀,nominal − ṙ₀|; afterwards the per-call burns sum to
+  ∫|u_t| dt of eq. (9).  ∫uᵀu spreads the initial impulse over one guidance
+  interval Δ (it contributes impulse²/Δ) and adds ∫u_t² dt.
+* Optimal: Δv = ∫‖u‖ dt = ∫ √(u_r² + u_t²) dt, and ∫uᵀu dt, on the closed-form
+  trajectory (the paper's J of eq. 25 is half of the latter).
+
+Both integrals use composite Gauss–Legendre quadrature (8 nodes × 512 panels).
+:func:`rpop_impulsive_budget` also flies RPOP as the Shuttle does — one CW
+impulse per guidance call — to check the continuous accounting.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._optimal import OptimalSolution, optimal_solution
+from ._rpop import RpopReference, rpop_impulse, rpop_reference
+from ._scenario import GlideslopeProblem
+
+__all__ = ["LawBudget", "Comparison", "rpop_budget", "rpop_impulsive_budget", "optimal_budget", "compare_laws"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_PANELS = 512
+
+
+def _nodes(T: float):
+    """Composite Gauss–Legendre nodes and weights on [0, T]."""
+    edges = np.linspace(0.0, T, _PANELS + 1)
+    half = 0.5 * np.diff(edges)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    t = (mid[:, None] + half[:, None] * _GL_X[None, :]).ravel()
+    w = (half[:, None] * _GL_W[None, :]).ravel()
+    return t, w
+
+
+@dataclass
+class LawBudget:
+    """Cost of one law over the approach.
+
+    Attributes
+    ----------
+    law : str
+        ``"rpop"`` or ``"optimal"``.
+    total_dv : float
+        Total Δv, m/s.
+    integrated_u2 : float
+        ∫ uᵀu dt, m²/s³ (the paper's "mm/s²" / "m/s²" labels).
+    duration : float
+        Transfer time, s.
+    initial_impulse : float
+        RPOP's burn onto the nominal at t = 0, m/s (0 for the optimal law).
+    """
+
+    law: str
+    total_dv: float
+    integrated_u2: float
+    duration: float
+    initial_impulse: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "total_dv": self.total_dv,
+            "integrated_u2": self.integrated_u2,
+            "duration": self.duration,
+            "initial_impulse": self.initial_impulse,
+            "unit": {"total_dv": "m/s", "integrated_u2": "m^2/s^3", "duration": "s", "initial_impulse": "m/s"},
+        }
+
+
+def rpop_budget(problem: GlideslopeProblem, ref: RpopReference | None = None) -> LawBudget:
+    """RPOP Δv = |Δṙ₀| + ∫|u_t| dt and ∫uᵀu = Δṙ₀²/Δ + ∫u_t² dt (Δ the guidance interval)."""
+    if ref is None:
+        ref = _rpop_ref(problem)
+    imp = abs(ref.rdot0 - problem.rdot0)
+    t, w = _nodes(ref.duration)
+    ut = ref.transversal_accel(t)
+    return LawBudget(
+        law="rpop",
+        total_dv=float(imp + w @ np.abs(ut)),
+        integrated_u2=float(imp * imp / problem.guidance_interval + w @ (ut * ut)),
+        duration=ref.duration,
+        initial_impulse=imp,
+    )
+
+
+def rpop_impulsive_budget(problem: GlideslopeProblem) -> LawBudget:
+    """Fly RPOP with one impulse per guidance call in CW dynamics; sum the burns.
+
+    Each call re-computes the reference from the current range and burns to be
+    on it at the next call (:func:`~rpoplan.glideslope.rpop_impulse`); the
+    vehicle coasts in between.  Δv = Σ|Δv_k|, ∫uᵀu = Σ|Δv_k|²/Δ.
+    """
+    from ..dynamics import cw_stm
+
+    th, w, dt = problem.theta, problem.omega, problem.guidance_interval
+    off = np.asarray(problem.offset, dtype=float)
+    e_r = np.array([math.cos(th), math.sin(th)])
+    X = np.concatenate([off + problem.r0 * e_r, problem.rdot0 * e_r])
+    idx = [0, 2, 3, 5]
+    C = cw_stm(w, dt)[np.ix_(idx, idx)]
+    dvs, total_t = [], 0.0
+    tol = 1e-9 * problem.r0
+    for _ in range(10_000_000):
+        r_now = float((X[:2] - off) @ e_r)
+        if r_now - problem.rf <= tol:
+            break
+        dv, t_go = rpop_impulse(th, w, X, problem.rf, problem.rdotf, dt, offset=tuple(off), stm=C)
+        if t_go <= 1e-9:
+            break
+        X[2:] += dv
+        dvs.append(float(np.hypot(*dv)))
+        step = min(dt, t_go)
+        X = (C if step == dt else cw_stm(w, step)[np.ix_(idx, idx)]) @ X
+        total_t += step
+        if step < dt:
+            break
+    dvs = np.asarray(dvs)
+    return LawBudget(
+        law="rpop-impulsive",
+        total_dv=float(dvs.sum()),
+        integrated_u2=float((dvs * dvs).sum() / dt),
+        duration=total_t,
+        initial_impulse=float(dvs[0]) if dvs.size else 0.0,
+    )
+
+
+def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) -> tuple[LawBudget, OptimalSolution]:
+    """Optimal law: Δv = ∫√(u_r² + u_t²) dt and ∫(u_r² + u_t²) dt over ``duration``."""
+    T = duration if duration is not None else (problem.duration or _rpop_ref(problem).duration)
+    sol = optimal_solution(
+        problem.theta, problem.omega, problem.r0, problem.rdot0, problem.rf, problem.rdotf, T, offset_z=problem.offset[1]
+    )
+    t, w = _nodes(T)
+    ur, ut = sol.controls(t)
+    return (
+        LawBudget(law="optimal", total_dv=float(w @ np.hypot(ur, ut)), integrated_u2=float(w @ (ur * ur + ut * ut)), duration=T),
+        sol,
+    )
+
+
+def _rpop_ref(problem: GlideslopeProblem) -> RpopReference:
+    return rpop_reference(problem.theta, problem.omega, problem.r0, problem.rf, problem.rdotf, offset_z=problem.offset[1])
+
+
+@dataclass
+class Comparison:
+    """Both laws on one problem."""
+
+    problem: GlideslopeProblem
+    rpop: LawBudget
+    optimal: LawBudget
+    reference: RpopReference = field(repr=False)
+    solution: OptimalSolution = field(repr=False)
+
+    @property
+    def dv_saving(self) -> float:
+        """(Δv_rpop − Δv_opt)/Δv_rpop (positive: the optimal law uses less)."""
+        return (self.rpop.total_dv - self.optimal.total_dv) / self.rpop.total_dv
+
+
+def compare_laws(problem: GlideslopeProblem) -> Comparison:
+    """Budgets of RPOP and of the optimal law (same duration as RPOP unless the problem sets one)."""
+    ref = _rpop_ref(problem)
+    rb = rpop_budget(problem, ref)
+    ob, sol = optimal_budget(problem, problem.duration if problem.duration is not None else ref.duration)
+    return Comparison(problem=problem, rpop=rb, optimal=ob, reference=ref, solution=sol)

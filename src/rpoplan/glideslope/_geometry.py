@@ -1,0 +1,86 @@
+"""Glideslope geometry (Zanetti & Clark eqs. 4–9).
+
+The approach angle θ is the angle from +x (along the target's velocity) to the
+line of approach, positive by the right-hand rule about −y.  In the LVLH frame
+(x along velocity, z radial down) the radial (along-the-line) unit vector is
+e_r = (cos θ, sin θ) in (x, z) and the transversal one e_t = (−sin θ, cos θ)::
+
+    x = r cosθ − t sinθ + x_off          (eq. 5)
+    z = r sinθ + t cosθ + z_off          (eq. 6)
+    u_x = cosθ u_r − sinθ u_t            (eq. 7)
+    u_z = sinθ u_r + cosθ u_t            (eq. 8)
+
+θ = 0: V-bar (chaser ahead of the target), θ = ±π: minus V-bar (behind),
+θ = π/2: R-bar (below), θ = −π/2: minus R-bar (above).  r, t are docking port
+to docking port; (x_off, z_off) = r_cdp/ccg − r_tdp/tcg (eq. 4) is constant
+for a constant relative attitude.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._errors import ScenarioError
+
+__all__ = ["check_theta", "radial_unit", "transversal_unit", "to_lvlh", "from_lvlh", "accel_to_lvlh", "required_transversal_accel"]
+
+
+def check_theta(theta, field: str = "theta") -> float:
+    """Return θ (rad) as float, or raise if it is not finite or outside [−π, π]."""
+    if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating, np.integer)):
+        raise ScenarioError(f"approach angle must be a number in rad, got {theta!r}", field=field)
+    th = float(theta)
+    if not math.isfinite(th) or abs(th) > math.pi:
+        raise ScenarioError(
+            f"approach angle must be in [−π, π] rad ([−180, 180] deg), got {th!r} rad; "
+            "wrap it into that range (e.g. 270° is −90°, the minus R-bar)",
+            field=field,
+        )
+    return th
+
+
+def radial_unit(theta: float) -> np.ndarray:
+    """e_r = (cos θ, sin θ) in LVLH (x, z)."""
+    return np.array([math.cos(theta), math.sin(theta)])
+
+
+def transversal_unit(theta: float) -> np.ndarray:
+    """e_t = (−sin θ, cos θ) in LVLH (x, z)."""
+    return np.array([-math.sin(theta), math.cos(theta)])
+
+
+def to_lvlh(theta: float, r, t=0.0, offset=(0.0, 0.0)) -> np.ndarray:
+    """CG-to-CG (x, z) of eqs. (5)–(6), shape ``broadcast(r, t).shape + (2,)``."""
+    r, t = np.broadcast_arrays(np.asarray(r, dtype=float), np.asarray(t, dtype=float))
+    c, s = math.cos(theta), math.sin(theta)
+    return np.stack([r * c - t * s + offset[0], r * s + t * c + offset[1]], axis=-1)
+
+
+def from_lvlh(theta: float, xz, offset=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`to_lvlh`: (r, t) from CG-to-CG (x, z)."""
+    xz = np.asarray(xz, dtype=float)
+    dx, dz = xz[..., 0] - offset[0], xz[..., 1] - offset[1]
+    c, s = math.cos(theta), math.sin(theta)
+    return dx * c + dz * s, -dx * s + dz * c
+
+
+def accel_to_lvlh(theta: float, u_r, u_t) -> np.ndarray:
+    """(u_x, u_z) from (u_r, u_t), eqs. (7)–(8)."""
+    u_r, u_t = np.broadcast_arrays(np.asarray(u_r, dtype=float), np.asarray(u_t, dtype=float))
+    c, s = math.cos(theta), math.sin(theta)
+    return np.stack([c * u_r - s * u_t, s * u_r + c * u_t], axis=-1)
+
+
+def required_transversal_accel(theta: float, omega: float, r, rdot, offset_z: float = 0.0):
+    """Transversal acceleration that keeps t ≡ 0, eq. (9)::
+
+        u_t = 2ω ṙ − 3ω² cosθ (r sinθ + z_off)
+
+    (derived from the CW equations (1)–(3) with t = ṫ = ẗ = 0; reduces to
+    eq. 35 for zero offset).  m/s².
+    """
+    return 2.0 * omega * np.asarray(rdot, dtype=float) - 3.0 * omega**2 * math.cos(theta) * (
+        np.asarray(r, dtype=float) * math.sin(theta) + offset_z
+    )

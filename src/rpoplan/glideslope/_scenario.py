@@ -1,0 +1,207 @@
+"""The ``[glideslope]`` scenario table and the problem it describes.
+
+::
+
+    [glideslope]
+    theta_deg = 0.0          # or theta (rad); exactly one. In [-180, 180] deg
+    r0 = 300.0               # initial range, length_unit
+    rdot0 = 0.0              # initial range rate, length_unit/s (optimal law)
+    rf = 0.0                 # final range, length_unit
+    rdotf = -0.1             # final range rate, length_unit/s (≤ 0)
+    duration = 3000.0        # s, optional: the optimal law's transfer time (default: RPOP's)
+    offset = [0.0, 0.0]      # docking-port offset (x, z) of eq. (4), length_unit, optional
+    guidance_interval = 1.0  # s, optional
+    qp_steps = 1000          # N of the discretised QP, optional
+
+Lengths are converted to metres at load time; :class:`GlideslopeProblem`
+holds SI values and remembers the scenario's unit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .._errors import ScenarioError, suggest
+from .._units import LENGTH_UNITS, from_metres, to_metres
+from ._geometry import check_theta
+
+__all__ = ["GlideslopeProblem", "parse_glideslope", "GLIDESLOPE_KEYS"]
+
+GLIDESLOPE_KEYS = (
+    "theta_deg",
+    "theta",
+    "r0",
+    "rdot0",
+    "rf",
+    "rdotf",
+    "duration",
+    "offset",
+    "guidance_interval",
+    "qp_steps",
+)
+_REQUIRED = ("r0", "rf", "rdotf")
+
+
+def _num(v, field: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ScenarioError(f"expected a finite number, got {v!r}", field=field)
+    return float(v)
+
+
+@dataclass(frozen=True)
+class GlideslopeProblem:
+    """A fixed-direction approach from (r₀, ṙ₀) to (r_f, ṙ_f), SI units.
+
+    Attributes
+    ----------
+    theta : float
+        Approach angle, rad, [−π, π] (0 V-bar, π/2 R-bar).
+    omega : float
+        Mean motion of the target orbit, rad/s.
+    r0, rdot0, rf, rdotf : float
+        Boundary ranges (m) and range rates (m/s), docking port to docking port.
+        ``rdot0`` is used by the optimal law; RPOP starts with the impulse onto
+        its own nominal.
+    duration : float or None
+        Transfer time of the optimal law, s; ``None`` → the RPOP transfer time.
+    offset : (float, float)
+        Docking-port offset (x, z), m (eq. 4).
+    guidance_interval : float
+        Guidance call period, s (RPOP burns once per call).
+    qp_steps : int
+        Steps N of the discretised QP.
+    length_unit : str
+        Unit of the scenario file, for reporting.
+    name : str
+    """
+
+    theta: float
+    omega: float
+    r0: float
+    rdot0: float
+    rf: float
+    rdotf: float
+    duration: float | None = None
+    offset: tuple[float, float] = (0.0, 0.0)
+    guidance_interval: float = 1.0
+    qp_steps: int = 1000
+    length_unit: str = "m"
+    name: str = ""
+
+    def __post_init__(self):
+        _validate(self, "glideslope")
+
+
+def _validate(p: GlideslopeProblem, field: str) -> None:
+    u = p.length_unit if p.length_unit in LENGTH_UNITS else "m"
+    show = lambda v: f"{from_metres(v, u):g} {u}"  # noqa: E731  (values as the user wrote them)
+    check_theta(p.theta, field=f"{field}.theta")
+    if not (isinstance(p.omega, (int, float)) and math.isfinite(p.omega) and p.omega > 0):
+        raise ScenarioError(f"mean motion must be finite and > 0 rad/s, got {p.omega!r}", field="target")
+    for k in ("r0", "rdot0", "rf", "rdotf"):
+        _num(getattr(p, k), f"{field}.{k}")
+    if p.r0 <= 0:
+        raise ScenarioError(f"initial range must be > 0, got {show(p.r0)}", field=f"{field}.r0")
+    if p.rf < 0:
+        raise ScenarioError(f"final range must be ≥ 0, got {show(p.rf)}", field=f"{field}.rf")
+    if p.rf >= p.r0:
+        raise ScenarioError(
+            f"final range rf = {show(p.rf)} is not below the initial range r0 = {show(p.r0)}: the "
+            "glideslope law only closes; give rf < r0",
+            field=f"{field}.rf",
+        )
+    if p.rdotf > 0:
+        raise ScenarioError(
+            f"final range rate must be closing or zero (≤ 0), got {show(p.rdotf)}/s", field=f"{field}.rdotf"
+        )
+    if abs(math.sin(p.theta)) < 1e-12 and p.rdotf == 0:
+        raise ScenarioError(
+            "a V-bar approach (theta = 0 or ±180°) flies at constant range rate (eq. 24) and needs a "
+            "closing final rate; give rdotf < 0 (e.g. -0.1 ft/s for the Shuttle)",
+            field=f"{field}.rdotf",
+        )
+    if p.duration is not None:
+        d = _num(p.duration, f"{field}.duration")
+        if d <= 0:
+            raise ScenarioError(f"duration must be > 0 s, got {d!r}; omit it to use the RPOP transfer time", field=f"{field}.duration")
+    if len(p.offset) != 2:
+        raise ScenarioError(f"offset must be [x, z], got {p.offset!r}", field=f"{field}.offset")
+    for v in p.offset:
+        _num(v, f"{field}.offset")
+    gi = _num(p.guidance_interval, f"{field}.guidance_interval")
+    if gi <= 0:
+        raise ScenarioError(f"guidance interval must be > 0 s, got {gi!r}", field=f"{field}.guidance_interval")
+    if isinstance(p.qp_steps, bool) or not isinstance(p.qp_steps, int) or p.qp_steps < 2:
+        raise ScenarioError(f"qp_steps must be an integer ≥ 2, got {p.qp_steps!r}", field=f"{field}.qp_steps")
+    if p.length_unit not in LENGTH_UNITS:
+        raise ScenarioError(f"unknown length unit {p.length_unit!r}", field="length_unit")
+
+
+def parse_glideslope(raw, *, length_unit: str, omega: float, field: str = "glideslope") -> GlideslopeProblem:
+    """Parse and validate a ``[glideslope]`` table (lengths in ``length_unit``).
+
+    Raises
+    ------
+    ScenarioError
+        Unknown or missing keys, both/neither of ``theta_deg``/``theta``, values
+        out of range.  The field is named ``{field}.<key>``.
+    """
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"expected a table, got {type(raw).__name__}", field=field)
+    for k in raw:
+        if k not in GLIDESLOPE_KEYS:
+            raise ScenarioError(
+                f"unknown key {k!r}{suggest(k, GLIDESLOPE_KEYS)}; valid keys: {', '.join(GLIDESLOPE_KEYS)}",
+                field=f"{field}.{k}",
+            )
+    for k in _REQUIRED:
+        if k not in raw:
+            raise ScenarioError(f"missing required key {k!r}", field=f"{field}.{k}")
+    if ("theta_deg" in raw) == ("theta" in raw):
+        raise ScenarioError(
+            "give exactly one of theta_deg (degrees) or theta (radians) for the approach angle",
+            field=f"{field}.theta_deg",
+        )
+    if "theta_deg" in raw:
+        deg = _num(raw["theta_deg"], f"{field}.theta_deg")
+        if abs(deg) > 180:
+            raise ScenarioError(
+                f"approach angle must be in [-180, 180] deg, got {deg!r}; wrap it (e.g. 270 is -90, the minus R-bar)",
+                field=f"{field}.theta_deg",
+            )
+        # Exact for the special angles (math.radians(90) == math.pi/2).
+        theta = math.radians(deg)
+    else:
+        theta = check_theta(_num(raw["theta"], f"{field}.theta"), field=f"{field}.theta")
+    if length_unit not in LENGTH_UNITS:
+        raise ScenarioError(f"unknown length unit {length_unit!r}", field="length_unit")
+    L = lambda k, default=0.0: to_metres(_num(raw.get(k, default), f"{field}.{k}"), length_unit)  # noqa: E731
+    off = raw.get("offset", [0.0, 0.0])
+    if not isinstance(off, list) or len(off) != 2:
+        raise ScenarioError(f"offset must be a list [x, z] in {length_unit}, got {off!r}", field=f"{field}.offset")
+    offset = tuple(to_metres(_num(v, f"{field}.offset"), length_unit) for v in off)
+    dur = raw.get("duration")
+    qp = raw.get("qp_steps", 1000)
+    if isinstance(qp, bool) or not isinstance(qp, int):
+        raise ScenarioError(f"qp_steps must be an integer ≥ 2, got {qp!r}", field=f"{field}.qp_steps")
+    values = dict(
+        theta=theta,
+        omega=float(omega),
+        r0=L("r0"),
+        rdot0=L("rdot0"),
+        rf=L("rf"),
+        rdotf=L("rdotf"),
+        duration=None if dur is None else _num(dur, f"{field}.duration"),
+        offset=offset,
+        guidance_interval=_num(raw.get("guidance_interval", 1.0), f"{field}.guidance_interval"),
+        qp_steps=qp,
+        length_unit=length_unit,
+    )
+    # Validate with the caller's field prefix, then build (which validates again, cheaply).
+    probe = object.__new__(GlideslopeProblem)
+    for k, v in values.items():
+        object.__setattr__(probe, k, v)
+    object.__setattr__(probe, "name", "")
+    _validate(probe, field)
+    return GlideslopeProblem(**values)
