@@ -92,3 +92,73 @@ def test_primer_figure(tmp_path):
     np.testing.assert_allclose(ax.lines[0].get_ydata(), p)
     assert ax.lines[1].get_ydata()[0] == 1.0  # the ‖p‖ = 1 line
     assert ax.get_legend() is not None and (tmp_path / "p.png").stat().st_size > 5000
+
+
+def _glideslope_problems():
+    return [p for p in sorted(PROBLEMS.glob("*.toml")) if "glideslope" in rpoplan.load_scenario(p).extensions]
+
+
+@pytest.mark.parametrize("problem", _glideslope_problems(), ids=lambda p: p.stem)
+def test_glideslope_figure_draws_both_laws(problem, tmp_path):
+    from rpoplan.glideslope import compare_laws
+
+    sc = rpoplan.load_scenario(problem)
+    cmp_ = compare_laws(sc.extensions["glideslope"])
+    fig = plotting.plot_glideslope(cmp_, tmp_path / "g.png")
+    ax_r, ax_u = fig.axes
+    for ax in fig.axes:
+        _labels_have_units(ax)
+        assert ax.get_legend() is not None
+    t, r = ax_r.lines[0].get_data()
+    np.testing.assert_allclose(r, cmp_.reference.range(t))
+    t, r = ax_r.lines[1].get_data()
+    np.testing.assert_allclose(r, cmp_.solution.range(t))
+    assert r[0] == pytest.approx(cmp_.problem.r0) and r[-1] == pytest.approx(cmp_.problem.rf, abs=1e-6)
+    t, ur = ax_u.lines[1].get_data()
+    np.testing.assert_allclose(ur, cmp_.solution.controls(t)[0])
+    assert (tmp_path / "g.png").stat().st_size > 20_000
+
+
+@pytest.mark.parametrize("problem", _glideslope_problems(), ids=lambda p: p.stem)
+def test_glideslope_cli_plot_and_simulate(problem, tmp_path, capsys):
+    import json
+
+    out = tmp_path / "g.pdf"
+    assert main(["glideslope", str(problem), "--simulate", "--json", "--plot", str(out)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc["simulation"]) == {"rpop", "optimal"}
+    for law in ("rpop", "optimal"):
+        # Closed loop in two-body dynamics within 1 % of the CW closed forms.
+        assert doc["simulation"][law]["total_dv"] == pytest.approx(doc["laws"][law]["total_dv"], rel=1e-2)
+    assert out.read_bytes()[:4] == b"%PDF"
+
+
+def test_verification_figure(tmp_path):
+    from rpoplan import verify
+
+    res = verify.iterate(NUMEX)
+    fig = plotting.plot_verification(res, tmp_path / "v.png")
+    ax, ay = fig.axes
+    for a in fig.axes:
+        _labels_have_units(a)
+        assert a.get_legend() is not None
+    traj = res.cw.plan.trajectory(n=800)
+    np.testing.assert_allclose(ax.lines[0].get_xdata(), traj.states[:, 0])
+    # The truth lines end near the target: the corrected one within the tolerance.
+    xc, zc = ax.lines[2].get_data()
+    assert abs(xc[-1]) < 1e-2 and abs(zc[-1]) < 1e-2
+    assert (tmp_path / "v.png").stat().st_size > 20_000
+
+
+def test_verify_cli_plot(tmp_path):
+    out = tmp_path / "v.svg"
+    assert main(["verify", str(NUMEX), "--quiet", "--plot", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+
+
+def test_grid_solution_writes_the_primer_figure(tmp_path, capsys):
+    out = tmp_path / "grid.png"
+    assert main(["solve", str(PROBLEMS / "dannemiller-grid.toml"), "--method", "min-fuel", "--plot", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "primer vector: max |p|" in text and "idle burns" in text
+    assert out.stat().st_size > 20_000 and (tmp_path / "grid_primer.png").stat().st_size > 10_000

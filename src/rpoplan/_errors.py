@@ -70,7 +70,7 @@ class NotSquareError(RpoplanError, ValueError):
         if n_components > n_constraints:
             hint = (
                 "the plan is over-actuated: use a least-fuel method "
-                "(--method min-fuel, rpoplan.solve_convex) or remove burn components"
+                "(--method min-fuel, or rpoplan.solve(scenario, method='min-fuel')) or remove burn components"
             )
         else:
             hint = "the plan is under-actuated: add burn components or remove constraints"

@@ -88,6 +88,11 @@ class Plan:
         """Largest |achieved − target| over the constraints (each in its own unit)."""
         return max((abs(c.residual) for c in self.constraints), default=0.0)
 
+    def active_burns(self, rel_tol: float = 1e-6) -> tuple[BurnResult, ...]:
+        """Burns that fire: ‖Δv‖ > ``rel_tol`` · total Δv (on a burn-time grid most do not)."""
+        floor = rel_tol * self.total_dv
+        return tuple(b for b in self.burns if b.magnitude > floor)
+
     def residuals(self) -> np.ndarray:
         """Residuals of the linear system ``A s0 + B dv − s_c`` (row units)."""
         return self.system.residual(self.dv)
@@ -109,8 +114,8 @@ class Plan:
             last = max([sc.t0] + [b.time for b in sc.burns] + [c.time for c in sc.constraints])
             t_end = last if t_end is None else t_end
             times = np.linspace(sc.t0, t_end, max(int(n), 2))
-            # Include the burn epochs so the kinks are drawn where they are.
-            times = np.unique(np.concatenate([times, [b.time for b in sc.burns]]))
+            # Include the epochs of the burns that fire, so the kinks are drawn where they are.
+            times = np.unique(np.concatenate([times, [b.time for b in self.burns if b.magnitude > 0.0]]))
         times = np.asarray(times, dtype=float)
         states = propagate(sc.omega, sc.t0, sc.s0, times, [b.time for b in self.burns], [b.dv for b in self.burns])
         return Trajectory(times=times, states=states)

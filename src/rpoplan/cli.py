@@ -17,6 +17,7 @@ from pathlib import Path
 _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "glideslope": ("rpoplan.glideslope._cli", "compare the RPOP glideslope and optimal fixed-direction laws"),
     "verify": ("rpoplan.verify._cli", "propagate a plan in two-body dynamics and optionally iterate it to meet the constraints there"),
+    "sweep": ("rpoplan.sweep._cli", "run a Monte Carlo dispersion sweep of a scenario's burn plan"),
 }
 
 _EPILOG_SOLVE = """examples:
@@ -50,14 +51,22 @@ def print_plan(plan, out=None) -> None:
     w = max([len(b.name) for b in plan.burns] + [4])
     print(f"{plan.scenario.name}  [method: {plan.method}" + (f", solver: {plan.solver}" if plan.solver else "") + "]", file=out)
     print(f"\n{'burn'.ljust(w)} {'time [s]':>11} {'dvx':>11} {'dvy':>11} {'dvz':>11} {'|dv|':>11}   [{u}/s]", file=out)
-    for b in plan.burns:
+    # On a burn-time grid most burns are idle: list those that fire (> 1e-6 of the total).
+    shown = plan.burns if len(plan.burns) <= 12 else plan.active_burns()
+    for b in shown:
         print(
             f"{b.name.ljust(w)} {b.time:11.2f} {_fmt(b.dv[0])} {_fmt(b.dv[1])} {_fmt(b.dv[2])} {_fmt(b.magnitude)}",
             file=out,
         )
+    if len(shown) < len(plan.burns):
+        print(f"({len(plan.burns) - len(shown)} idle burns of {len(plan.burns)} not shown)", file=out)
     print(f"{'total'.ljust(w)} {'':11} {'':11} {'':11} {'':11} {_fmt(plan.total_dv)}", file=out)
     if plan.objective is not None:
         print(f"objective: {plan.objective:.6g}  status: {plan.status}", file=out)
+    if plan.info.get("primer_max") is not None:
+        ok = plan.info.get("lawden_ok")
+        verdict = {True: "hold", False: "do NOT hold", None: "not checked (bounds or path constraints)"}[ok]
+        print(f"primer vector: max |p| = {plan.info['primer_max']:.6f}; Lawden's necessary conditions {verdict}", file=out)
     if plan.constraints:
         lw = max(len(c.label) for c in plan.constraints)
         print(f"\n{'constraint'.ljust(lw)} {'target':>14} {'achieved':>14} {'residual':>11}", file=out)
@@ -101,6 +110,12 @@ def _cmd_solve(args) -> int:
 
         plotting.plot_plan(plan, args.plot)
         _note(args, f"figure written to {args.plot}")
+        ph = plan.info.get("primer")
+        if ph is not None:  # burn-time grid: the primer-vector figure beside the plan's
+            pp = Path(args.plot)
+            pp = pp.with_name(pp.stem + "_primer" + pp.suffix)
+            plotting.plot_primer(ph.times, ph.norm, ph.burn_times, pp, title=f"{sc.name}: primer vector")
+            _note(args, f"figure written to {pp}")
     if args.report:
         from ._report import write_report
 

@@ -177,10 +177,21 @@ def propagate(
         raise ScenarioError("burn_times and burn_dvs differ in length", field="burn_dvs")
     if np.any(bt < t0):
         raise ScenarioError(f"burn times must be ≥ t0 = {t0} s", field="burn_times")
-    # Superpose: s(t) = C(t − t0) s0 + Σ_{t_k ≤ t} C(t − t_k) [0; Δv_k]   (eq. 1)
+    # Superpose: s(t) = C(t − t0) s0 + Σ_{t_k ≤ t} C(t − t_k) [0; Δv_k]   (eq. 1).
+    # Burns with Δv = 0 add nothing (most of a burn-time grid); the rest are
+    # summed in blocks so that the (times × burns × 6 × 3) block stays small.
     out = cw_stm(omega, times - t0) @ s0
-    for tk, dvk in zip(bt, dv):
-        mask = times >= tk
-        if np.any(mask):
-            out[mask] += cw_stm(omega, times[mask] - tk)[..., :, 3:6] @ dvk
+    keep = np.any(dv != 0.0, axis=1)
+    bt, dv = bt[keep], dv[keep]
+    block = max(1, _BLOCK_ELEMENTS // max(1, 18 * times.size))
+    for j in range(0, bt.size, block):
+        tb, dvb = bt[j : j + block], dv[j : j + block]
+        dt = times[:, None] - tb[None, :]
+        after = dt >= 0.0
+        cols = cw_stm(omega, np.where(after, dt, 0.0))[..., :, 3:6]  # (m, b, 6, 3)
+        out += np.einsum("mbij,bj,mb->mi", cols, dvb, after)
     return out
+
+
+# Largest number of doubles in one block of propagate() (≈ 32 MB).
+_BLOCK_ELEMENTS = 4_000_000

@@ -15,7 +15,7 @@ import numpy as np
 
 from ._errors import ScenarioError
 
-__all__ = ["plot_plan", "plot_primer", "save_figure", "FIGURE_FORMATS"]
+__all__ = ["plot_plan", "plot_primer", "plot_glideslope", "plot_verification", "save_figure", "FIGURE_FORMATS"]
 
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 
@@ -72,12 +72,14 @@ def plot_plan(plan, path=None, *, n: int = 800, truth=None):
     sc = plan.scenario
     u = sc.length_unit
     traj = plan.trajectory(n=n)
+    # On a burn-time grid only the burns that fire are drawn (see Plan.active_burns).
+    burns = plan.burns if len(plan.burns) <= 12 else plan.active_burns()
     fig = plt.figure(figsize=(12, 8), layout="constrained")
     gs = fig.add_gridspec(2, 2, height_ratios=[1.5, 1], width_ratios=[1.6, 1])
-    burn_states = plan.trajectory(times=[b.time for b in plan.burns]).states if plan.burns else np.zeros((0, 6))
+    burn_states = plan.trajectory(times=[b.time for b in burns]).states if burns else np.zeros((0, 6))
     cs = plan.trajectory(times=sorted({c.time for c in sc.constraints})).states if sc.constraints else None
     # Right panel: the terminal phase (from the third-last burn on), as in Dannemiller's Fig. 6.
-    t_zoom = plan.burns[-3].time if len(plan.burns) >= 3 else sc.t0
+    t_zoom = burns[-3].time if len(burns) >= 3 else sc.t0
     for k, (title, mask) in enumerate(
         [("relative motion in the orbital plane", slice(None)), ("terminal phase", traj.times >= t_zoom)]
     ):
@@ -86,10 +88,10 @@ def plot_plan(plan, path=None, *, n: int = 800, truth=None):
         if truth is not None:
             tm = slice(None) if k == 0 else np.asarray(truth.times) >= t_zoom
             ax.plot(truth.states[tm, 0], truth.states[tm, 2], color="C3", lw=1.0, ls="--", label="truth model")
-        shown = [i for i, b in enumerate(plan.burns) if k == 0 or b.time >= t_zoom]
+        shown = [i for i, b in enumerate(burns) if k == 0 or b.time >= t_zoom]
         ax.plot(burn_states[shown, 0], burn_states[shown, 2], "o", color="C1", ms=6, label="burns", zorder=3)
         for i in shown:
-            ax.annotate(plan.burns[i].name, (burn_states[i, 0], burn_states[i, 2]), textcoords="offset points",
+            ax.annotate(burns[i].name, (burn_states[i, 0], burn_states[i, 2]), textcoords="offset points",
                         xytext=(4, 6), fontsize=9, color="C1")
         if cs is not None:
             ax.plot(cs[:, 0], cs[:, 2], "s", mfc="none", mec="C2", ms=10, label="constraint epochs", zorder=4)
@@ -110,7 +112,7 @@ def plot_plan(plan, path=None, *, n: int = 800, truth=None):
     ay.plot(traj.times, traj.states[:, 1], color="C0", lw=1.2, label="CW y")
     if truth is not None:
         ay.plot(truth.times, truth.states[:, 1], color="C3", lw=1.0, ls="--", label="truth y")
-    for b in plan.burns:
+    for b in burns:
         ay.axvline(b.time, color="C1", lw=0.6, alpha=0.6)
     ay.set_xlabel("time [s]")
     ay.set_ylabel(f"out-of-plane y [{u}]")
@@ -118,14 +120,15 @@ def plot_plan(plan, path=None, *, n: int = 800, truth=None):
     ay.legend(loc="best", fontsize=9)
 
     ab = fig.add_subplot(gs[1, 1])
-    names = [b.name for b in plan.burns]
-    mags = [b.magnitude for b in plan.burns]
+    names = [b.name for b in burns]
+    mags = [b.magnitude for b in burns]
     bars = ab.bar(range(len(names)), mags, color="C1", label=f"|Δv|, total {plan.total_dv:.2f} {u}/s")
     ab.set_xticks(range(len(names)), names, rotation=90 if len(names) > 12 else 0, fontsize=8 if len(names) > 12 else 10)
     if len(names) <= 12:
         ab.bar_label(bars, fmt="%.2f", fontsize=8)
     ab.set_ylabel(f"Δv [{u}/s]")
-    ab.set_title(f"Δv per burn ({plan.method})")
+    idle = len(plan.burns) - len(burns)
+    ab.set_title(f"Δv per burn ({plan.method})" + (f", {idle} idle grid burns not shown" if idle else ""))
     ab.legend(loc="best", fontsize=9)
     ab.grid(True, axis="y", alpha=0.3)
     if path is not None:
@@ -160,6 +163,93 @@ def plot_primer(times, primer_norm, burn_times=(), path=None, *, title: str = "p
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_glideslope(comparison, path=None, *, simulations=None, n: int = 600):
+    """Range against time for the RPOP and optimal laws (Zanetti & Clark Fig. 1) and their controls.
+
+    Parameters
+    ----------
+    comparison : rpoplan.glideslope.Comparison
+        From :func:`rpoplan.glideslope.compare_laws` (CW closed forms, SI units).
+    path : str or os.PathLike, optional
+    simulations : mapping law → SimulationResult, optional
+        Closed-loop runs (:func:`rpoplan.verify.simulate_glideslope`) drawn over the closed forms.
+    n : int
+        Samples of the closed forms.
+    """
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    ref, sol = comparison.reference, comparison.solution
+    t_r = np.linspace(0.0, comparison.rpop.duration, n)
+    t_o = np.linspace(0.0, comparison.optimal.duration, n)
+    fig, (ax, au) = plt.subplots(1, 2, figsize=(12, 4.5), layout="constrained")
+    ax.plot(t_r, ref.range(t_r), color="C0", lw=1.5, label="RPOP glideslope (CW)")
+    ax.plot(t_o, sol.range(t_o), color="C1", lw=1.5, ls="--", label="optimal (CW)")
+    for law, sim in (simulations or {}).items():
+        color = "C0" if law == "rpop" else "C1"
+        ax.plot(sim.times, sim.ranges(), color=color, lw=0.8, ls=":", label=f"{law}, closed loop (two-body)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("range to the docking port [m]")
+    ax.set_title("range along the approach line")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+
+    ur, ut = sol.controls(t_o)
+    au.plot(t_r, ref.transversal_accel(t_r), color="C0", lw=1.5, label="RPOP u_t (u_r = 0 after the initial impulse)")
+    au.plot(t_o, ur, color="C1", lw=1.5, ls="--", label="optimal u_r*")
+    au.plot(t_o, ut, color="C2", lw=1.5, ls="-.", label="optimal u_t*")
+    au.axhline(0.0, color="k", lw=0.5)
+    au.set_xlabel("time [s]")
+    au.set_ylabel("acceleration [m/s²]")
+    au.set_title(f"controls (RPOP initial impulse {comparison.rpop.initial_impulse:.4g} m/s)")
+    au.grid(True, alpha=0.3)
+    au.legend(loc="best", fontsize=8)
+    fig.suptitle(getattr(comparison.problem, "name", "") or "glideslope approach")
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_verification(result, path=None):
+    """CW against truth-model trajectories of a verified plan, in the orbital plane and y(t).
+
+    ``result`` is a :class:`rpoplan.verify.VerificationResult` or an
+    :class:`rpoplan.verify.IterationResult` (then the corrected plan's truth
+    trajectory is drawn too).
+    """
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    runs = [("CW plan in the truth model", result)]
+    if hasattr(result, "corrected"):
+        runs = [("CW plan in the truth model", result.cw), ("corrected plan in the truth model", result.corrected)]
+    first = runs[0][1]
+    plan = first.plan
+    u = plan.scenario.length_unit
+    traj = plan.trajectory(n=800)
+    fig, (ax, ay) = plt.subplots(1, 2, figsize=(12, 4.8), layout="constrained", width_ratios=[1.6, 1])
+    ax.plot(traj.states[:, 0], traj.states[:, 2], color="C0", lw=1.4, label="CW prediction")
+    ay.plot(traj.times, traj.states[:, 1], color="C0", lw=1.4, label="CW prediction")
+    for k, (label, run) in enumerate(runs):
+        tr = run.trajectory(n=800)
+        ax.plot(tr.states[:, 0], tr.states[:, 2], color=f"C{3 + k}", lw=1.0, ls="--", label=label)
+        ay.plot(tr.times, tr.states[:, 1], color=f"C{3 + k}", lw=1.0, ls="--", label=label)
+    ax.plot([0], [0], "k*", ms=11, label="target")
+    ax.invert_yaxis()
+    ax.set_xlabel(f"downrange x [{u}]")
+    ax.set_ylabel(f"radial z [{u}] (positive down)")
+    ax.set_title(f"{plan.scenario.name}: CW vs truth model")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=9)
+    ay.set_xlabel("time [s]")
+    ay.set_ylabel(f"out-of-plane y [{u}]")
+    ay.grid(True, alpha=0.3)
+    ay.legend(loc="best", fontsize=9)
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -12,6 +12,7 @@ _EPILOG = """examples:
   rpoplan verify problems/dannemiller-numerical-example.toml
   rpoplan verify problems/dannemiller-numerical-example.toml --iterate
   rpoplan verify problems/dannemiller-numerical-example.toml --iterate --json
+  rpoplan verify problems/dannemiller-numerical-example.toml --iterate --plot truth.png
 """
 
 
@@ -35,6 +36,8 @@ def configure(parser) -> None:
                              " two-body acceleration")
     parser.add_argument("--jacobian", choices=("cw", "fd"), default="cw",
                         help="corrector: the CW B matrix (default) or finite differences of the truth model")
+    parser.add_argument("--plot", metavar="FILE", help="write CW against truth-model trajectories (.png, .svg or .pdf)")
+    parser.add_argument("--quiet", action="store_true", help="print nothing on success")
 
 
 def _burn_table(title, burns, unit, out, other=None):
@@ -71,8 +74,10 @@ def run(args) -> int:
     """Run ``rpoplan verify``; RpoplanError propagates to the CLI's handler."""
     from .._exact import solve_exact
     from .._scenario import load_scenario
+    from .. import cli as _main_cli
     from . import iterate, verify
 
+    _main_cli.check_outputs(args)
     sc = load_scenario(args.problem)
     plan = solve_exact(sc)
     out = sys.stdout
@@ -83,6 +88,14 @@ def run(args) -> int:
     else:
         res = None
         cw = verify(plan, frame=args.frame, acceleration=args.acceleration)
+    if args.plot:
+        from .. import plotting
+
+        plotting.plot_verification(res if res is not None else cw, args.plot)
+        if not args.quiet:
+            print(f"figure written to {args.plot}", file=sys.stderr)
+    if args.quiet:
+        return 0
     if args.json:
         if res is not None:
             print(json.dumps(res.to_dict(), indent=2), file=out)

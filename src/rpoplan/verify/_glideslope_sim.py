@@ -122,6 +122,12 @@ class SimulationResult:
     truth: TruthModel = field(repr=False)
     info: dict[str, Any] = field(default_factory=dict)
 
+    def ranges(self) -> np.ndarray:
+        """Docking-port range along the approach line at ``times``, m: (r_ccg − offset) · e_r (eq. 4–6)."""
+        th = self.problem.theta
+        e_r = np.array([math.cos(th), math.sin(th)])
+        return (self.states[:, [0, 2]] - np.asarray(self.problem.offset, dtype=float)) @ e_r
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "law": self.law,

@@ -127,6 +127,22 @@ class VerificationResult:
         """Truth state minus designed (CW) state at ``final_time`` (scenario units)."""
         return self.final_state - self.final_state_cw
 
+    def trajectory(self, n: int = 400):
+        """The plan flown in the truth model on ``n`` evenly spaced times (plus the burn epochs).
+
+        Returns a :class:`rpoplan.Trajectory` in the scenario's length unit and
+        the verification's frame, comparable with ``plan.trajectory()``.
+        """
+        from .._plan import Trajectory
+
+        sc = self.scenario
+        k = LENGTH_UNITS[sc.length_unit]
+        times = np.unique(np.concatenate([np.linspace(sc.t0, self.final_time, max(int(n), 2)),
+                                          [b.time for b in self.plan.burns]]))
+        tr = self.truth.propagate(sc.t0, np.asarray(sc.s0) * k, times, [b.time for b in self.plan.burns],
+                                  np.array([b.dv for b in self.plan.burns]).reshape(-1, 3) * k)
+        return Trajectory(times=tr.times, states=tr.states / k)
+
     def max_scaled_residual(self, tol: float = 1e-3) -> float:
         """max |residual_i| / tolerance_i (see :func:`row_tolerances`)."""
         if not self.residuals.size:
