@@ -7,6 +7,7 @@ stage (assembly, solvers, verification) trusts it.  See the README section
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
 import math
@@ -20,6 +21,11 @@ import numpy as np
 
 from ._errors import ScenarioError, suggest
 from ._units import BODIES, LENGTH_UNITS, mean_motion_from_radius, radius_from_mean_motion, to_metres
+from ._validate import check_keys as _check_keys
+from ._validate import exactly_one as _exactly_one
+from ._validate import number as _number
+from ._validate import string as _string
+from ._validate import table as _table
 from .dynamics import check_mean_motion, pva
 
 __all__ = [
@@ -47,56 +53,10 @@ EXTENSION_TABLES: dict[str, str] = {
     "glideslope": "rpoplan.glideslope._scenario:parse_glideslope",
     "grid": "rpoplan.convex._scenario:parse_grid",
     "path": "rpoplan.convex._scenario:parse_path",
+    "dispersion": "rpoplan.sweep._dispersion:parse_dispersion",
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", "constraint")
-
-
-# --------------------------------------------------------------------------- checks
-def _type_name(v: Any) -> str:
-    return type(v).__name__
-
-
-def _number(v: Any, field: str) -> float:
-    # bool is an int subclass in Python; a TOML `true` is never a number here.
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ScenarioError(f"expected a number, got {v!r} ({_type_name(v)})", field=field)
-    x = float(v)
-    if not math.isfinite(x):
-        raise ScenarioError(f"must be finite, got {x!r}", field=field)
-    return x
-
-
-def _string(v: Any, field: str) -> str:
-    if not isinstance(v, str) or not v.strip():
-        raise ScenarioError(f"expected a non-empty string, got {v!r} ({_type_name(v)})", field=field)
-    return v
-
-
-def _table(v: Any, field: str) -> Mapping[str, Any]:
-    if not isinstance(v, Mapping):
-        raise ScenarioError(f"expected a table, got {v!r} ({_type_name(v)})", field=field)
-    return v
-
-
-def _check_keys(d: Mapping[str, Any], allowed, field: str, required=()) -> None:
-    for k in d:
-        if k not in allowed:
-            raise ScenarioError(
-                f"unknown key {k!r}{suggest(k, allowed)}; valid keys: {', '.join(allowed)}",
-                field=f"{field}.{k}" if field else k,
-            )
-    for k in required:
-        if k not in d:
-            raise ScenarioError(f"missing required key {k!r}", field=f"{field}.{k}" if field else k)
-
-
-def _exactly_one(d: Mapping[str, Any], keys, field: str) -> str:
-    present = [k for k in keys if k in d]
-    if len(present) != 1:
-        got = ", ".join(present) if present else "none"
-        raise ScenarioError(f"give exactly one of {', '.join(keys)} (got {got})", field=field)
-    return present[0]
 
 
 # --------------------------------------------------------------------------- objects
@@ -290,12 +250,12 @@ class Scenario:
         try:
             return _build(data, source)
         except ScenarioError as exc:
-            raise exc.with_source(source) if source and not exc.source else exc
+            if source and not exc.source:
+                raise exc.with_source(source) from None
+            raise
 
 
 def _replace(obj, **changes):
-    import dataclasses
-
     return dataclasses.replace(obj, **changes)
 
 

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 from .._errors import ScenarioError, suggest
+from .._validate import number as _num
 from .._units import LENGTH_UNITS, from_metres, to_metres
 from ._geometry import check_theta
 
@@ -41,12 +42,6 @@ GLIDESLOPE_KEYS = (
     "qp_steps",
 )
 _REQUIRED = ("r0", "rf", "rdotf")
-
-
-def _num(v, field: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ScenarioError(f"expected a finite number, got {v!r}", field=field)
-    return float(v)
 
 
 @dataclass(frozen=True)
