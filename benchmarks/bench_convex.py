@@ -1,19 +1,23 @@
 """Benchmark of the convex targeting formulation (rpoplan.convex) on burn-time grids.
 
 For grids of 50, 200, 1000 and 5000 burn times (problems/dannemiller-grid.toml
-with its ``count`` replaced) it measures, each size in a fresh subprocess so
-peak memory is per size:
+with its ``count`` replaced), min-fuel, each size in a fresh subprocess so
+peak memory is per size, it measures in alternating rounds (one new initial
+state per round, medians over the rounds, one warm-up round discarded; other
+processes share the machine):
 
-* build: ``build_model`` (assembly + cvxpy problem), and the first solve
-  (DPP compilation + Clarabel), i.e. a fresh build-and-solve;
-* re-solve with a new initial state (``s0`` Parameter only): cvxpy's
-  ``problem.solve`` and the full ``model.resolve`` (which also verifies the
-  plan by propagation, :func:`rpoplan._plan.make_plan`);
-* a direct Clarabel call on the same conic data
-  (``problem.get_problem_data(cp.CLARABEL)`` then ``clarabel.DefaultSolver``);
-* the DPP parameter tensor's size and the peak memory (``ru_maxrss`` of the
-  subprocess, and the tracemalloc peak of Python allocations during one
-  build-and-solve).
+* fresh build-and-solve: ``solve_convex`` on a freshly loaded scenario;
+* re-solve: ``model.resolve(s0)`` — the active-set path (column generation
+  with the dual certificate, :mod:`rpoplan.convex._active_set`) — with its
+  rounds, burn-set size, certificate, gap bound, and the objective's
+  agreement with the fresh solve of the same s0;
+* the full DPP re-solve ``model.resolve(s0, strategy="full")``, cvxpy's bare
+  ``problem.solve`` on the full problem, and a direct Clarabel call on the
+  same conic data (``problem.get_problem_data(cp.CLARABEL)`` then
+  ``clarabel.DefaultSolver``);
+* build and first-solve times, the DPP parameter tensor's size and the peak
+  memory (``ru_maxrss`` of the subprocess, and the tracemalloc peak of Python
+  allocations during one build-and-solve).
 
 Usage::
 
@@ -37,16 +41,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 GRID = ROOT / "problems" / "dannemiller-grid.toml"
 SIZES = (50, 200, 1000, 5000)
-REPEAT = 7
-
-
-def _median_time(fn, repeat=REPEAT):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return statistics.median(ts)
+ROUNDS = 9
 
 
 def measure(count: int) -> dict:
@@ -78,47 +73,73 @@ def measure(count: int) -> dict:
 
     rng = np.random.default_rng(1)
     s_base = np.array(sc.s0)
-    states = [s_base + rng.normal(scale=[20_000, 500, 3000, 1, 0.2, 0.5]) for _ in range(REPEAT)]
-    it = iter(states * 3)
+    states = [s_base + rng.normal(scale=[20_000, 500, 3000, 1, 0.2, 0.5]) for _ in range(ROUNDS)]
 
-    def cvx_resolve():
-        model.s0.value = next(it)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            model.problem.solve(solver=cp.CLARABEL)
-        assert model.problem.status == cp.OPTIMAL
-
-    t_resolve_cvx = _median_time(cvx_resolve)
-    solver_resolve = model.problem.solver_stats.solve_time
-    t_resolve_plan = _median_time(lambda: model.resolve(s0=next(it)))
-
-    # Same conic data straight into Clarabel.
-    model.s0.value = states[0]
-    data, _, _ = model.conic_data(cp.CLARABEL)
-    P = data.get("P")
+    # Direct Clarabel on the full problem's conic data (as cvxpy builds it for the current s0).
     import scipy.sparse as sps
 
-    nvar = data["c"].size
-    P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
-    cones = dims_to_solver_cones(data["dims"])
+    def direct_data(s0):
+        full_model.s0.value = s0
+        data, _, _ = full_model.conic_data(cp.CLARABEL)
+        nvar = data["c"].size
+        P = data.get("P")
+        P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
+        return P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"])
+
     settings = clarabel.DefaultSettings()
     settings.verbose = False
 
-    def direct():
-        s = clarabel.DefaultSolver(P, data["c"], data["A"], data["b"], cones, settings)
-        r = s.solve()
-        assert str(r.status) == "Solved", r.status
+    def fresh_scenario(s0):
+        s = rpoplan.load_scenario(GRID)
+        g = dataclasses.replace(s.extensions["grid"], count=count)
+        return dataclasses.replace(s, extensions={**s.extensions, "grid": g}).with_initial_state(s0)
 
-    t_direct = _median_time(direct)
+    # Alternating rounds (the machine is shared): each round times, for a new s0, a fresh
+    # build-and-solve, the active-set re-solve, the full DPP re-solve, cvxpy's bare
+    # problem.solve and a direct Clarabel call on the same conic data.
+    full_model = build_model(sc, "min-fuel")
+    full_model.solve()
+    t = {k: [] for k in ("fresh", "resolve", "resolve_full", "cvx", "direct")}
+    rounds, burns, certs, gaps, agree, solver_as = [], [], [], [], [], []
+    for i, s0 in enumerate([states[-1]] + states):  # the first round warms up and is not kept
+        scf = fresh_scenario(s0)
+        t0 = time.perf_counter()
+        fresh = rpoplan.convex.solve_convex(scf, "min-fuel")
+        t["fresh"].append(time.perf_counter() - t0)
 
-    def fresh():
-        mm = build_model(sc, "min-fuel")
+        t0 = time.perf_counter()
+        again = model.resolve(s0=s0)
+        t["resolve"].append(time.perf_counter() - t0)
+        r = again.info["resolve"]
+        assert r["strategy"] == "active-set", r
+        rounds.append(r["rounds"]), burns.append(r["burns"]), certs.append(r["certificate"])
+        gaps.append(r["gap_bound"]), solver_as.append(again.info["solve_time"])
+        agree.append(abs(again.objective - fresh.objective) / fresh.objective)
+
+        t0 = time.perf_counter()
+        full_model.resolve(s0=s0, strategy="full")
+        t["resolve_full"].append(time.perf_counter() - t0)
+
+        full_model.s0.value = s0
+        t0 = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            mm.problem.solve(solver=cp.CLARABEL)
+            full_model.problem.solve(solver=cp.CLARABEL)
+        t["cvx"].append(time.perf_counter() - t0)
+        assert full_model.problem.status == cp.OPTIMAL
 
-    t_fresh = _median_time(fresh, repeat=3)
-    t_fresh_plan = _median_time(lambda: rpoplan.convex.solve_convex(sc, "min-fuel"), repeat=3)
+        args = direct_data(s0)
+        t0 = time.perf_counter()
+        res = clarabel.DefaultSolver(*args, settings).solve()
+        t["direct"].append(time.perf_counter() - t0)
+        assert str(res.status) == "Solved", res.status
+        if i == 0:
+            for v in (t, ):
+                for k in v:
+                    v[k].clear()
+            rounds, burns, certs, gaps, agree, solver_as = [], [], [], [], [], []
+    med = {k: statistics.median(v) for k, v in t.items()}
+    solver_resolve = full_model.problem.solver_stats.solve_time
 
     pp = model.problem._cache.param_prog
     tensor_shape = list(pp.A.shape)
@@ -141,12 +162,19 @@ def measure(count: int) -> dict:
         "build_s": t_build,
         "first_solve_s": t_first,
         "solver_first_s": solver_first,
-        "fresh_s": t_fresh,
-        "fresh_plan_s": t_fresh_plan,
-        "resolve_cvx_s": t_resolve_cvx,
-        "resolve_plan_s": t_resolve_plan,
+        "fresh_s": med["fresh"],
+        "resolve_s": med["resolve"],
+        "resolve_full_s": med["resolve_full"],
+        "resolve_cvx_s": med["cvx"],
+        "direct_clarabel_s": med["direct"],
         "solver_resolve_s": solver_resolve,
-        "direct_clarabel_s": t_direct,
+        "solver_active_set_s": statistics.median(solver_as),
+        "rounds_median": statistics.median(rounds),
+        "rounds_max": max(rounds),
+        "burns_median": statistics.median(burns),
+        "certificate_max": max(certs),
+        "gap_bound_max": max(gaps),
+        "objective_agreement_max": max(agree),
         "tensor_shape": tensor_shape,
         "tensor_nnz": tensor_nnz,
         "rss_imports_mb": rss_imports,
@@ -158,17 +186,23 @@ def measure(count: int) -> dict:
 def _table(rows) -> str:
     out = [
         "| grid N | components | objective [ft/s] | active burns | primer max | Lawden | build [s] | first solve [s] "
-        "| Clarabel time in first solve [s] | fresh build+solve [s] | re-solve (cvxpy) [s] | re-solve → Plan [s] "
-        "| direct Clarabel [s] | fresh / re-solve | re-solve / direct | param tensor (shape, nnz) | peak RSS [MB] "
-        "| tracemalloc peak [MB] |",
-        "|" + "---|" * 18,
+        "| fresh build+solve [s] | re-solve, active set [s] | fresh / re-solve | rounds (median, max) "
+        "| burns in S (median) | max certificate − 1 | max gap bound | max objective Δ vs fresh "
+        "| re-solve, full DPP [s] | fresh / full re-solve | cvxpy problem.solve [s] | direct Clarabel [s] "
+        "| cvxpy / direct | Clarabel time, full [s] | Clarabel time, active set [s] | param tensor (shape, nnz) "
+        "| peak RSS [MB] | tracemalloc peak [MB] |",
+        "|" + "---|" * 26,
     ]
     for r in rows:
         out.append(
             f"| {r['count']} | {r['components']} | {r['objective']:.4f} | {r['n_active']} | {r['primer_max']:.6f} "
-            f"| {r['lawden_ok']} | {r['build_s']:.3f} | {r['first_solve_s']:.3f} | {r['solver_first_s']:.4f} "
-            f"| {r['fresh_s']:.3f} | {r['resolve_cvx_s']:.4f} | {r['resolve_plan_s']:.4f} | {r['direct_clarabel_s']:.4f} "
-            f"| {r['fresh_s'] / r['resolve_cvx_s']:.1f}× | {r['resolve_cvx_s'] / r['direct_clarabel_s']:.2f}× "
+            f"| {r['lawden_ok']} | {r['build_s']:.3f} | {r['first_solve_s']:.3f} "
+            f"| {r['fresh_s']:.4f} | {r['resolve_s']:.4f} | **{r['fresh_s'] / r['resolve_s']:.1f}×** "
+            f"| {r['rounds_median']:g}, {r['rounds_max']} | {r['burns_median']:g} | {r['certificate_max'] - 1:+.1e} "
+            f"| {r['gap_bound_max']:.1e} | {r['objective_agreement_max']:.1e} "
+            f"| {r['resolve_full_s']:.4f} | {r['fresh_s'] / r['resolve_full_s']:.1f}× | {r['resolve_cvx_s']:.4f} "
+            f"| {r['direct_clarabel_s']:.4f} | {r['resolve_cvx_s'] / r['direct_clarabel_s']:.2f}× "
+            f"| {r['solver_resolve_s']:.4f} | {r['solver_active_set_s']:.5f} "
             f"| {tuple(r['tensor_shape'])}, {r['tensor_nnz']} | {r['rss_peak_mb']:.0f} (imports {r['rss_imports_mb']:.0f}) "
             f"| {r['tracemalloc_peak_mb']:.1f} |"
         )
@@ -194,22 +228,29 @@ Generated by `python benchmarks/bench_convex.py` on {platform.platform()}, Pytho
 cvxpy {cvxpy.__version__}, clarabel {clarabel.__version__}, {os.cpu_count()} CPUs.
 
 Problem: `problems/dannemiller-grid.toml` (Dannemiller 2011 numerical example, 10 constraints, five 3-axis named
-burns) with `count` 3-axis grid burns between NC and TPF; method min-fuel (SOCP), Clarabel defaults.
-Times are medians of {REPEAT} runs (3 for the fresh build-and-solve); each size runs in its own subprocess.
+burns) with `count` 3-axis grid burns between NC and TPF; method min-fuel (SOCP), Clarabel defaults for the full
+problem. Each size runs in its own subprocess; times are medians of {ROUNDS} alternating rounds, each with a new
+initial state s0 = paper's s0 + N(0, [20000 ft, 500 ft, 3000 ft, 1, 0.2, 0.5 ft/s]) (one warm-up round discarded).
 
-- *build*: `build_model` (grid expansion, assembly, scaling, cvxpy expression tree).
-- *first solve*: `model.solve()` the first time (DPP compilation + Clarabel + polish + plan verification).
-- *fresh build+solve*: `build_model` + `problem.solve(CLARABEL)`; *re-solve (cvxpy)*: `problem.solve` after
-  setting the `s0` Parameter to a new initial state (cvxpy reuses its compiled parameter tensor);
-  *re-solve → Plan*: `model.resolve(s0)`, which also polishes and verifies every constraint by propagation.
-- *direct Clarabel*: `clarabel.DefaultSolver(P, q, A, b, cones)` + `solve()` on `problem.get_problem_data(CLARABEL)`.
+- *fresh build+solve*: `solve_convex(scenario)` on a freshly loaded scenario (build, DPP compilation, Clarabel,
+  polish, primer check, plan verification by propagation).
+- *re-solve, active set*: `model.resolve(s0)` on one model carried from round to round (its last solution seeds the
+  next); the default strategy, column generation with the dual certificate (docs/convex.md, "Re-solve"). It returns
+  the same Plan as the fresh solve (polished, primer-checked, verified by propagation). *rounds*: reduced solves
+  until the certificate held; *burns in S*: size of the final reduced problem; *certificate − 1*: max over all
+  burns of ‖p_k‖₂ − 1 (accepted ≤ 1e-7); *gap bound*: relative excess of the objective over the full optimum
+  proved by weak duality; *objective Δ vs fresh*: |J_resolve − J_fresh| / J_fresh for the same s0.
+- *re-solve, full DPP*: `model.resolve(s0, strategy="full")` (cvxpy reuses its compiled parameter tensor, whole
+  problem to Clarabel); *cvxpy problem.solve*: the bare `problem.solve` after setting `s0`.
+- *direct Clarabel*: `clarabel.DefaultSolver(P, q, A, b, cones)` + `solve()` on `problem.get_problem_data(CLARABEL)`
+  of the full problem (*cvxpy / direct* compares the two on the same conic data).
 - *param tensor*: cvxpy's DPP tensor mapping (s0, s_c) to the conic data (rows = entries of A and b).
 - *peak RSS*: `ru_maxrss` of the subprocess (includes the interpreter and imports, shown in brackets).
 
 {_table(rows)}
 
-Goals (issue 3): re-solve ≥ 10× faster than a fresh build-and-solve; re-solve ≤ 2× a direct Clarabel call;
-N = 1000 under 1 s of solver time and under 0.5 GB peak memory.
+Goals (issue 3): re-solve ≥ 10× faster than a fresh build-and-solve; re-solve ≤ 2× a direct Clarabel call on the
+same conic data; N = 1000 under 1 s of solver time and under 0.5 GB peak memory.
 """
     (HERE / "results").mkdir(exist_ok=True)
     (HERE / "results" / "convex.md").write_text(text)

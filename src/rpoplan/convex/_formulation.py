@@ -40,9 +40,10 @@ from .._assembly import LinearSystem, assemble
 from .._errors import InfeasibleError, ScenarioError, SolverError, UncontrollableError
 from .._plan import Plan, make_plan
 from .._scenario import AXES, ANGLE_KEYS, Scenario, load_scenario
+from ._active_set import ActiveSet, sparse_plan
 from ._grid import expand_grid, grid_burn_mask, grid_of
 from ._path import position_maps
-from ._primer import PrimerHistory, lawden_check
+from ._primer import PrimerHistory, lawden_basis, lawden_check
 from ._scenario import GridSpec, PathConstraint
 from ._status import STATUS_MESSAGES, AccuracyWarning, resolve_solver
 
@@ -54,6 +55,13 @@ CONVEX_METHODS = {"cvxpy": "energy", "min-fuel": "l2", "min-fuel-l1": "l1", "min
 #: Relative equality residual accepted after polishing (|B dv − rhs|_i over
 #: ‖B_i‖‖dv‖ + |rhs_i|, see :meth:`ConvexModel.relative_residual`).
 DEFAULT_TOL = 1e-6
+
+#: Clarabel settings of the reduced (active-set) problems, before the user's
+#: solver_options.  Gap and feasibility 1e-10 instead of the default 1e-8: the
+#: certificate reads the dual to 1e-7, and along the objective's flat
+#: directions (a burn shared by adjacent grid times) the primal is fixed only
+#: to ~√gap; a tight gap costs ~2 iterations on a problem of a few dozen burns.
+REDUCED_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
 
 #: Largest condition number of the row-normalised B accepted (as the exact method).
 MAX_CONDITION = 1e10
@@ -168,6 +176,12 @@ class ConvexModel:
     extended_by: dict[str, Any] = field(default_factory=dict)
     _Bs: np.ndarray | None = field(default=None, repr=False)
     _qr: tuple | None = field(default=None, repr=False)
+    #: Re-solve caches: row norms of Bs, the primer basis, the active-set
+    #: solver, and the burns active in the last solution (bool per burn).
+    _bs_rownorm: np.ndarray | None = field(default=None, repr=False)
+    _primer_basis: dict = field(default_factory=dict, repr=False)
+    _active_set: Any = field(default=None, repr=False)
+    _last_active: np.ndarray | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ access
     @property
@@ -205,9 +219,13 @@ class ConvexModel:
         the measure is independent of the row's units and stays meaningful
         for rows whose target and terms are all zero.
         """
-        r = self._rhs_scaled()
-        den = np.linalg.norm(self._Bs, axis=1) * np.linalg.norm(y) + np.abs(r)
-        return np.abs(self._Bs @ y - r) / np.maximum(den, 1e-300)
+        return self._relres(self._Bs @ y, float(np.linalg.norm(y)), self._rhs_scaled())
+
+    def _relres(self, By: np.ndarray, ynorm: float, r: np.ndarray) -> np.ndarray:
+        if self._bs_rownorm is None:
+            self._bs_rownorm = np.linalg.norm(self._Bs, axis=1)
+        den = self._bs_rownorm * ynorm + np.abs(r)
+        return np.abs(By - r) / np.maximum(den, 1e-300)
 
     def _polish(self, y: np.ndarray) -> np.ndarray:
         """Least-squares projection onto the equality set: y − Bs⁺ (Bs y − rs).
@@ -270,43 +288,77 @@ class ConvexModel:
             warnings.warn(
                 f"{name} returned 'optimal_inaccurate': {STATUS_MESSAGES[status]}", AccuracyWarning, stacklevel=2
             )
-        y = np.array(self.y.value, dtype=float)
-        res_solver = float(self.relative_residual(y).max())
-        if polish:
-            y = self._polish(y)
-        res = float(self.relative_residual(y).max())
+        eq_dual = self.equality.dual_value
+        nu = None if eq_dual is None else np.asarray(eq_dual, dtype=float).reshape(-1)
+        stats = self.problem.solver_stats
+        return self._finish(
+            np.array(self.y.value, dtype=float), nu, name=name, status=status, inaccurate=inaccurate,
+            solve_time=float(stats.solve_time) if stats and stats.solve_time is not None else None,
+            polish=polish, tol=tol,
+        )
+
+    def _finish(self, y, nu, *, name, status, inaccurate, solve_time, polish, tol, reduced=None) -> Plan:
+        """Polish, check and package a solver point ``y`` (scaled) with equality dual ``nu``.
+
+        ``reduced`` (an active-set :class:`~._active_set.ReducedSolution`)
+        means y is exactly zero outside ``reduced.cols``: the polish stays
+        within those columns (``B_s,S⁺``) so the zeros stay exact, and the
+        plan is verified by propagating those burns only (:func:`sparse_plan`).
+        """
+        r = self._rhs_scaled()
+        if reduced is None:
+            res_solver = float(self.relative_residual(y).max())
+            y_solver = y
+            if polish:
+                y = self._polish(y)
+            res = float(self.relative_residual(y).max())
+        else:
+            cols = reduced.cols
+            Bsub = self._Bs[:, cols]
+            ys = y[cols]
+            res_solver = float(self._relres(Bsub @ ys, float(np.linalg.norm(ys)), r).max())
+            y_solver = y.copy()
+            if polish:
+                ys = ys - reduced.pinv @ (Bsub @ ys - r)
+                y[cols] = ys
+            res = float(self._relres(Bsub @ ys, float(np.linalg.norm(ys)), r).max())
         if res > tol:
             inaccurate = True
             warnings.warn(
                 f"the equality constraints are met only to {res:.2e} relative (tolerance {tol:.0e})"
                 + ("" if polish else "; solve with polish=True"),
                 AccuracyWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
-        step = float(np.linalg.norm(y - self.y.value) / max(np.linalg.norm(y), 1e-300))
+        if reduced is None:
+            step = float(np.linalg.norm(y - y_solver) / max(np.linalg.norm(y), 1e-300))
+        else:  # zero outside cols; short vectors also keep multithreaded BLAS-1 calls out of the way
+            step = float(np.linalg.norm(ys - y_solver[cols]) / max(np.linalg.norm(ys), 1e-300))
         self.y.value = y  # so problem.objective.value and user expressions see the polished point
         dv = y * self.v_ref
-        stats = self.problem.solver_stats
         info: dict[str, Any] = {
             "objective_kind": CONVEX_METHODS[self.method],
             "inaccurate": inaccurate,
             "residual": res,
             "residual_solver": res_solver,
             "polish_step": step,
-            "solve_time": float(stats.solve_time) if stats and stats.solve_time is not None else None,
+            "solve_time": solve_time,
             "n_components": int(dv.size),
             "model": self,
         }
-        mags = np.linalg.norm(self.system.dv_vectors(dv), axis=1)
+        vecs = self.system.dv_vectors(dv)
+        mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs))
         active = mags > 1e-5 * max(mags.max(initial=0.0), 1e-300)
+        self._last_active = active
         names = [b.name for b in self.system.scenario.burns]
-        info["active_burns"] = tuple(n for n, a in zip(names, active) if a)
+        info["active_burns"] = tuple(names[k] for k in np.flatnonzero(active))
         info["n_active"] = int(active.sum())
-        eq_dual = self.equality.dual_value
-        if eq_dual is not None:
+        if nu is not None:
             # ν is the multiplier of the scaled rows w ⊙ (B dv − rhs) = 0 in the
             # objective's units; λ = w ⊙ ν is that of B dv − rhs = 0.
-            info["eq_dual"] = self.row_scale * np.asarray(eq_dual, dtype=float).reshape(-1)
+            info["eq_dual"] = self.row_scale * nu
+            if reduced is not None:
+                self.equality.save_dual_value(nu)  # as a full solve would leave it
         if self.grid is not None:
             info["grid_count"] = self.grid.count
             if self.method in ("min-fuel", "min-fuel-l1") and "eq_dual" in info and not self.extended_by:
@@ -318,27 +370,68 @@ class ConvexModel:
                 # problem; burn caps or path constraints change them.
                 applicable = not self.path and not self.families.get("max_dv") and not self.families.get("bounds")
                 info["lawden_ok"] = ph.ok if applicable else None
-        objective = float(self.problem.objective.value)
         system = self.system
-        return make_plan(system, dv, self.method, objective=objective, solver=name, status=status, info=info)
+        if reduced is None:
+            objective = float(self.problem.objective.value)
+            return make_plan(system, dv, self.method, objective=objective, solver=name, status=status, info=info)
+        # The fuel J(v_ref y) evaluated directly (the cvxpy expression would
+        # walk all m columns); equal to problem.objective.value at this y.
+        objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
+        info["resolve"] = dict(reduced.info)
+        return sparse_plan(system, dv, reduced.burns, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
+                           objective=objective, solver=name, status=status, info=info)
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
-        """Primer vector and Lawden check for a solution (see :mod:`._primer`)."""
+        """Primer vector and Lawden check for a solution (see :mod:`._primer`).
+
+        The λ-independent primer basis E(t) (p(t) = −E(t)ᵀ λ) is cached per
+        (window, samples, constraint epochs and rows), so a re-solve pays one
+        contraction instead of the ~n · (samples + burns) transition matrices.
+        """
         g = self.grid
+        sc = self.system.scenario
         if g is None:
-            bt = [b.time for b in self.system.scenario.burns]
+            bt = [b.time for b in sc.burns]
             window = (min(bt), max(bt))
         else:
             window = (g.start, g.end)
-        allowed = grid_burn_mask(self.system.scenario, g)
+        key = (window, samples, tuple((c.time, c.row.tobytes()) for c in sc.constraints),
+               tuple(b.time for b in sc.burns) if g is None else len(sc.burns))
+        cached = self._primer_basis.get(key)
+        if cached is None:
+            self._primer_basis.clear()  # one entry: the constraints never change under resolve
+            cached = self._primer_basis[key] = (lawden_basis(self.system, window, samples), grid_burn_mask(sc, g))
+        basis, allowed = cached
         ord_ = np.inf if self.method == "min-fuel-l1" else 2
-        return lawden_check(self.system, lam, dv, window=window, allowed=allowed, ord=ord_, tol=tol, samples=samples)
+        return lawden_check(self.system, lam, dv, window=window, allowed=allowed, ord=ord_, tol=tol, samples=samples,
+                            basis=basis)
 
-    def resolve(self, s0=None, s_c=None, **solve_options) -> Plan:
+    def resolve(self, s0=None, s_c=None, *, strategy: str = "auto", **solve_options) -> Plan:
         """Re-solve with a new initial state and/or constraint values — no recompilation.
 
-        Only the DPP Parameters ``s0`` and ``s_c`` change, so cvxpy reuses its
-        compiled parameter tensor and goes straight to the back-end.
+        Two strategies give the same plan (to the solvers' accuracy):
+
+        ``"full"``
+            Only the DPP Parameters ``s0`` and ``s_c`` change, so cvxpy
+            reuses its compiled parameter tensor and goes straight to the
+            back-end with the whole problem.
+        ``"active-set"``
+            For ``min-fuel`` / ``min-fuel-l1`` without caps, bounds, path or
+            user constraints, solved with Clarabel: column generation from
+            the burns active in the last solution, with the dual certificate
+            ``max_k ‖p_k‖ ≤ 1 + tol`` checked on every burn (see
+            :mod:`rpoplan.convex._active_set`).  With the last solution's
+            active burns plus neighbours as the start, a handful of grid
+            burns are solved instead of thousands.
+
+        ``"auto"`` (default) takes the active-set path where it applies and
+        falls back to the full path otherwise (or when the reduced problem
+        does not certify, e.g. the column set grows past half the burns).
+        ``plan.info["resolve"]`` records the path: ``strategy``, and for the
+        active set ``burns``, ``columns``, ``rounds``, ``certificate`` (max
+        ‖p_k‖ over all burns), ``gap_bound`` (a bound on the relative excess of
+        the objective over the full optimum, from weak duality), ``tol``; for
+        the full path ``reason``.
 
         Parameters
         ----------
@@ -347,9 +440,14 @@ class ConvexModel:
         s_c : array_like (n,), optional
             New constraint values (rows in ``system.row_labels`` order;
             elevation rows must stay 0).
+        strategy : {"auto", "active-set", "full"}
+            ``"active-set"`` raises ScenarioError where it does not apply.
         **solve_options
             As :meth:`solve`.
         """
+        if strategy not in ("auto", "active-set", "full"):
+            raise ScenarioError(f"unknown resolve strategy {strategy!r}; choose auto, active-set or full",
+                                field="strategy")
         sc = self.system.scenario
         if s0 is not None:
             sc = sc.with_initial_state(s0)
@@ -360,7 +458,70 @@ class ConvexModel:
             self.system = dataclasses.replace(self.system, scenario=sc, s_c=s_new)
         self.s0.value = np.asarray(sc.s0, dtype=float)
         self.s_c.value = np.asarray(self.system.s_c, dtype=float)
-        return self.solve(**solve_options)
+        reason = "requested" if strategy == "full" else self._active_set_blocker(solve_options)
+        if reason is None:
+            plan, reason = self._resolve_active_set(**solve_options)
+            if plan is not None:
+                return plan
+        if strategy == "active-set":
+            raise ScenarioError(f"the active-set re-solve does not apply: {reason}", field="strategy")
+        plan = self.solve(**solve_options)
+        plan.info["resolve"] = {"strategy": "full", "reason": reason}
+        return plan
+
+    def _active_set_blocker(self, opts: dict) -> str | None:
+        """Why the active-set re-solve does not apply (None if it does)."""
+        if CONVEX_METHODS[self.method] not in ("l2", "l1"):
+            return f"the {self.method} objective is not a separable norm"
+        if self.families:
+            return "caps, bounds or path constraints (" + ", ".join(self.families) + ")"
+        if self.extended_by:
+            return "an extended model (user constraints or objective)"
+        solver = opts.get("solver")
+        if solver is not None and (not isinstance(solver, str) or solver.strip().upper() != "CLARABEL"):
+            return f"solver {solver!r} (the active-set path calls Clarabel directly)"
+        if self._last_active is None or self._last_active.size != len(self.system.scenario.burns):
+            return "no previous solution"
+        unknown = set(opts) - {"solver", "solver_options", "polish", "tol", "verbose"}
+        if unknown:
+            return f"options {sorted(unknown)}"
+        return None
+
+    def _resolve_active_set(self, solver=None, solver_options=None, polish=True, tol=DEFAULT_TOL, verbose=False):
+        """The active-set path of :meth:`resolve`: (plan, None) or (None, reason to solve in full)."""
+        import clarabel
+
+        opts = dict(solver_options or {})
+
+        def make_settings():
+            st = clarabel.DefaultSettings()
+            st.verbose = bool(verbose)
+            for k, v in REDUCED_SETTINGS.items():
+                setattr(st, k, v)
+            for k, v in opts.items():
+                setattr(st, k, v)
+            return st
+
+        try:
+            make_settings()
+        except (AttributeError, TypeError, ValueError) as exc:
+            return None, f"Clarabel rejected solver_options ({exc})"
+        if self._active_set is None:
+            sc = self.system.scenario
+            named = np.ones(len(sc.burns), dtype=bool)
+            if self.grid is not None:
+                gnames = set(self.grid.names())
+                named = np.array([b.name not in gnames for b in sc.burns])
+            self._active_set = ActiveSet(self._Bs, self.v_ref, self.system.col_burn, len(sc.burns),
+                                         CONVEX_METHODS[self.method], named)
+        red, reason = self._active_set.solve(self._rhs_scaled(), self._last_active,
+                                             settings_key=(bool(verbose), tuple(sorted(opts.items(), key=str))),
+                                             make_settings=make_settings)
+        if red is None:
+            return None, reason
+        plan = self._finish(red.y, red.nu, name="CLARABEL", status=cp.OPTIMAL, inaccurate=False,
+                            solve_time=red.solve_time, polish=polish, tol=tol, reduced=red)
+        return plan, None
 
     def extended(self, constraints=(), objective=None) -> "ConvexModel":
         """A model with extra cvxpy constraints and/or an extra objective term.

@@ -34,7 +34,32 @@ import numpy as np
 from .._assembly import LinearSystem
 from ..dynamics import cw_stm
 
-__all__ = ["PrimerHistory", "primer_vector", "lawden_check"]
+__all__ = ["PrimerHistory", "primer_vector", "primer_basis", "lawden_basis", "lawden_check"]
+
+
+def primer_basis(system: LinearSystem, times) -> np.ndarray:
+    """The λ-independent factor of the primer vector: E(t) with p(t) = −E(t)ᵀ λ.
+
+    ``E[t, i, :] = c_i · C(t_i − t)[:, 3:6]`` for ``t_i ≥ t``, else 0 (the
+    column block a 3-axis burn at t would have in B).  It depends only on
+    the constraint rows and epochs, not on s0, s_c or λ, so a model that is
+    re-solved caches it and each primer evaluation is one contraction.
+
+    Returns
+    -------
+    ndarray, shape (k, n, 3)
+    """
+    sc = system.scenario
+    times = np.atleast_1d(np.asarray(times, dtype=float))
+    if not sc.constraints:
+        return np.zeros((times.size, 0, 3))
+    rows = np.array([c.row for c in sc.constraints])  # (n, 6)
+    tc = np.array([c.time for c in sc.constraints])
+    dt = tc[None, :] - times[:, None]  # (k, n): t_i − t
+    phi = cw_stm(sc.omega, np.where(dt >= 0, dt, 0.0))[..., 3:6]  # (k, n, 6, 3)
+    eff = np.einsum("ij,tijk->tik", rows, phi)  # c_i · C(t_i − t)[:, 3:6]
+    eff[dt < 0] = 0.0  # a burn after t_i cannot affect constraint i
+    return eff
 
 
 def primer_vector(system: LinearSystem, lam, times) -> np.ndarray:
@@ -48,18 +73,29 @@ def primer_vector(system: LinearSystem, lam, times) -> np.ndarray:
         (cvxpy sign convention, see the module docstring).
     times : array_like, shape (k,)
     """
-    sc = system.scenario
     times = np.atleast_1d(np.asarray(times, dtype=float))
     lam = np.asarray(lam, dtype=float).reshape(-1)
-    if not sc.constraints:
+    if not system.scenario.constraints:
         return np.zeros((times.size, 3))
-    rows = np.array([c.row for c in sc.constraints])  # (n, 6)
-    tc = np.array([c.time for c in sc.constraints])
-    dt = tc[None, :] - times[:, None]  # (k, n): t_i − t
-    phi = cw_stm(sc.omega, np.where(dt >= 0, dt, 0.0))[..., 3:6]  # (k, n, 6, 3)
-    eff = np.einsum("ij,tijk->tik", rows, phi)  # c_i · C(t_i − t)[:, 3:6]
-    eff[dt < 0] = 0.0  # a burn after t_i cannot affect constraint i
-    return -np.einsum("tik,i->tk", eff, lam)
+    return -np.einsum("tik,i->tk", primer_basis(system, times), lam)
+
+
+def lawden_basis(system: LinearSystem, window: tuple[float, float], samples: int = 2001):
+    """Sample times and primer basis for :func:`lawden_check`.
+
+    Returns
+    -------
+    t : ndarray (k,)
+        ``samples`` evenly spaced times over ``window`` merged with the burn times.
+    Et : ndarray (k, 3, n)
+        :func:`primer_basis` at ``t``, transposed (C order) so that
+        ``p(t) = −E(t)ᵀ λ`` is one matrix–vector product.
+    ib : ndarray of int (n_burns,)
+        Index of each burn time in ``t``.
+    """
+    bt = np.array([b.time for b in system.scenario.burns])
+    t = np.unique(np.concatenate([np.linspace(window[0], window[1], samples), bt]))
+    return t, np.ascontiguousarray(primer_basis(system, t).transpose(0, 2, 1)), np.searchsorted(t, bt)
 
 
 @dataclass(frozen=True)
@@ -118,6 +154,7 @@ def lawden_check(
     tol: float = 1e-4,
     active_tol: float = 1e-5,
     samples: int = 2001,
+    basis: tuple | None = None,
 ) -> PrimerHistory:
     """Evaluate p(t) and Lawden's necessary conditions on a solved plan.
 
@@ -146,19 +183,24 @@ def lawden_check(
         where ‖p‖ ≤ 1, ‖p‖ ≤ 1 + (ωh)²/4 (interpolation bound M h²/8 on ‖p‖²).
     active_tol : float
         A burn is active when ‖Δv_k‖ > active_tol · max_k ‖Δv_k‖.
+    basis : tuple, optional
+        ``lawden_basis(system, window, samples)``, cached by a model that is
+        re-solved (it does not depend on λ); computed here when omitted.
     """
     sc = system.scenario
     bt = np.array([b.time for b in sc.burns])
-    dense = np.linspace(window[0], window[1], samples)
-    t = np.unique(np.concatenate([dense, bt]))
-    p = primer_vector(system, lam, t)
+    if basis is None:
+        basis = lawden_basis(system, window, samples)
+    t, Et, ib = basis
+    lam = np.asarray(lam, dtype=float).reshape(-1)
+    p = -(Et.reshape(-1, lam.size) @ lam).reshape(t.size, 3) if lam.size else np.zeros((t.size, 3))
     nrm = np.linalg.norm(p, ord=ord, axis=1)
     span = 1e-9 * max(window[1] - window[0], 1.0)
     inw = (t >= window[0] - span) & (t <= window[1] + span)
     vecs = system.dv_vectors(dv)
     mags = np.linalg.norm(vecs, ord=ord if ord == 2 else 1, axis=1)
     active = mags > active_tol * max(mags.max(initial=0.0), 1e-300)
-    pb = primer_vector(system, lam, bt)
+    pb = p[ib]  # the burn times are among the samples
     # At a burn only its selected components are free, so only they are tested.
     burn_norm = []
     for k, b in enumerate(sc.burns):

@@ -42,9 +42,19 @@ class AccuracyWarning(UserWarning):
     equality residual is above the requested tolerance."""
 
 
+_INSTALLED: tuple[str, ...] | None = None
+
+
 def installed_solvers() -> list[str]:
-    """cvxpy back-ends installed in this environment (cvxpy's names)."""
-    return sorted(cp.installed_solvers())
+    """cvxpy back-ends installed in this environment (cvxpy's names).
+
+    Cached after the first call: cvxpy probes every back-end by importing it
+    (~2 ms), which a re-solve should not pay each time.
+    """
+    global _INSTALLED
+    if _INSTALLED is None:
+        _INSTALLED = tuple(sorted(cp.installed_solvers()))
+    return list(_INSTALLED)
 
 
 def resolve_solver(name: str | None, *, quadratic_only: bool) -> str:

@@ -1,0 +1,372 @@
+"""Exact active-set re-solve of the separable norm objectives (column generation).
+
+For the scaled min-fuel problem of :mod:`._formulation` without caps,
+bounds or path constraints::
+
+    (P)   minimise  v_ref Σ_k ‖y_k‖        subject to  B_s y = r,
+
+with ``y_k`` the selected components of burn k, ``B_s`` the row-scaled B
+(``B_s = diag(w) B v_ref``, unit-norm rows) and ``r = w ⊙ (s_c − A s0)``,
+only a handful of the thousands of grid burns fire.  The Lagrangian
+``v_ref Σ‖y_k‖ + νᵀ(B_s y − r)`` (cvxpy's and Clarabel's sign convention)
+gives the dual
+
+    (D)   maximise  −rᵀν               subject to  ‖B_{s,k}ᵀ ν‖_* ≤ v_ref  for every burn k,
+
+with ‖·‖_* the dual norm (‖·‖₂ for Σ‖y_k‖₂, ‖·‖∞ for ‖y‖₁).  In physical
+units, λ = w ⊙ ν and ``B_{s,k}ᵀ ν / v_ref = B_kᵀ λ = −p_k``: the dual
+constraint is Lawden's ‖p_k‖ ≤ 1 at every allowed burn (see :mod:`._primer`).
+
+Algorithm (:meth:`ActiveSet.solve`).  Keep a burn set S — the named burns,
+the burns active in the last solution and their time neighbours — and solve
+the reduced problem (P_S), i.e. (P) with ``y_k = 0`` for k ∉ S, directly with
+Clarabel on prebuilt conic data (cached per S; a new r is a ``b`` update).
+Its primal point is feasible for (P) and, by strong duality of (P_S), its
+equality dual ν satisfies ``−rᵀν = F_S`` (its objective) and dual feasibility
+for k ∈ S.  Then evaluate all burns at once, ``q_k = ‖B_{s,k}ᵀ ν‖_* / v_ref``
+(one n × m matrix–vector product):
+
+* if ``q_k ≤ 1 + tol`` for every k ∉ S, ν / q_max is feasible for (D) with
+  ``q_max = max(1, max_k q_k)``, so weak duality bounds the optimum of (P)
+  from below by ``F_S / q_max``: the reduced point is optimal for the full
+  problem to the relative gap ``1 − 1/q_max ≤ tol`` (plus the solver's own
+  gap).  This is the certificate; it is exactly the condition that the full
+  problem's KKT system holds at (y, ν).
+* otherwise add the most violating burns (the largest local maxima of q over
+  the burn times, the primer's peaks, with their two neighbours) and repeat.
+  S grows every round, so the loop ends; once S would exceed half of the
+  burns the reduced problem no longer pays and the caller solves (P) in full.
+
+The reduced solution has exact zeros outside S, so :func:`sparse_plan`
+propagates only the burns in S when it verifies the plan (adding a zero
+velocity change is exact, so the constraint values are bit-identical to a
+propagation through every burn).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sps
+
+from .._assembly import LinearSystem
+from .._plan import BurnResult, Plan, make_plan
+
+__all__ = ["ActiveSet", "ReducedSolution", "sparse_plan", "CERT_TOL"]
+
+#: Accepted dual infeasibility max_k q_k − 1 outside S (relative gap bound).
+#: Clarabel's default gap and feasibility tolerances are 1e-8, so the duals
+#: of burns inside S already scatter by ~1e-9; 1e-7 sits above that noise
+#: and bounds the objective's excess over the full optimum by 1e-7 relative.
+CERT_TOL = 1e-7
+
+#: Largest share of the burns S may reach before the full problem is solved instead.
+MAX_SHARE = 0.5
+
+#: Time neighbours on each side of an active burn put in the starting set
+#: (where a burn slides to when s0 changes a little).
+NEIGHBOURS = 1
+
+#: Burns added per round (peaks of q), each with its two neighbours.
+ADD_PER_ROUND = 8
+
+#: Rounds before giving up (S grows every round, so this only bounds the work).
+MAX_ROUNDS = 40
+
+#: Reduced problems cached per model (keyed by S).
+CACHE_SIZE = 16
+
+
+@dataclass
+class _Reduced:
+    """Prebuilt Clarabel problem (P_S) for one burn set S."""
+
+    burns: np.ndarray  # S, sorted burn indices
+    cols: np.ndarray  # columns of S (system column indices), grouped by burn
+    solver: Any  # clarabel.DefaultSolver, data b updated per solve
+    pinv: np.ndarray  # B_s[:, cols]⁺ for the polish step
+    n_cone: int  # rows after the n equality rows (b = [r; 0])
+
+
+@dataclass
+class ReducedSolution:
+    """Outcome of :meth:`ActiveSet.solve`.
+
+    Attributes
+    ----------
+    y : ndarray (m,)
+        Scaled components, exact zeros outside ``cols``.
+    burns : ndarray of int
+        The final burn set S.
+    nu : ndarray (n,)
+        Equality dual of the scaled rows (cvxpy convention).
+    cols : ndarray of int
+        Columns of the final burn set.
+    pinv : ndarray
+        Pseudo-inverse of ``B_s[:, cols]`` (polish within the set).
+    info : dict
+        ``strategy``, ``burns``, ``columns``, ``rounds``, ``certificate``
+        (max_k q_k over all burns), ``certificate_outside`` (over k ∉ S),
+        ``gap_bound`` (relative: ``(F_S − D) / F_S`` with F_S the reduced
+        objective and ``D = −rᵀν / max(1, q_max)`` a lower bound on the full
+        optimum), ``tol``, ``solver_iterations``.
+    solve_time : float
+        Clarabel time summed over the rounds, s.
+    """
+
+    y: np.ndarray
+    burns: np.ndarray
+    nu: np.ndarray
+    cols: np.ndarray
+    pinv: np.ndarray
+    info: dict
+    solve_time: float
+
+
+class ActiveSet:
+    """Column generation for ``min v_ref Σ‖y_k‖ s.t. B_s y = r`` (see the module docstring).
+
+    Parameters
+    ----------
+    Bs : ndarray (n, m)
+        Row-scaled constraint matrix.
+    v_ref : float
+    col_burn : ndarray of int (m,)
+        Burn of each column; burns are in time order, so k ± 1 are time neighbours.
+    n_burns : int
+    kind : {"l2", "l1"}
+    always : ndarray of bool (n_burns,)
+        Burns always kept in S (the named burns).
+    tol : float
+        Certificate tolerance (:data:`CERT_TOL`).
+    """
+
+    def __init__(self, Bs, v_ref, col_burn, n_burns, kind, always, tol=CERT_TOL):
+        if kind not in ("l2", "l1"):
+            raise ValueError(f"the active-set re-solve needs a separable norm objective, got {kind!r}")
+        self.Bs = np.ascontiguousarray(Bs)
+        self.BsT = np.ascontiguousarray(self.Bs.T)  # q = |Bsᵀ ν| in one contiguous GEMV
+        self.v_ref = float(v_ref)
+        self.col_burn = np.asarray(col_burn)
+        self.K = int(n_burns)
+        self.kind = kind
+        self.always = np.asarray(always, dtype=bool)
+        self.tol = float(tol)
+        # Columns grouped by burn: one argsort, then per-burn slices.
+        self._order = np.argsort(self.col_burn, kind="stable")
+        self._counts = np.bincount(self.col_burn, minlength=self.K)
+        self._starts = np.concatenate([[0], np.cumsum(self._counts)[:-1]])
+        self._cache: OrderedDict[bytes, _Reduced] = OrderedDict()
+        self._zero: tuple | None = None
+
+    # ------------------------------------------------------------------ sets
+    def initial_set(self, active: np.ndarray) -> np.ndarray:
+        """Named burns ∪ last active burns ∪ their two time neighbours (bool mask)."""
+        s = self.always | active
+        for d in range(1, NEIGHBOURS + 1):
+            s[d:] |= active[:-d]
+            s[:-d] |= active[d:]
+        return s
+
+    def primer_norms(self, nu: np.ndarray) -> np.ndarray:
+        """``q_k = ‖B_{s,k}ᵀ ν‖_* / v_ref`` for every burn k (= ‖p_k‖ in the dual norm)."""
+        g = self.BsT @ nu
+        if self.kind == "l2":
+            return np.sqrt(np.bincount(self.col_burn, weights=g * g, minlength=self.K)) / self.v_ref
+        a = np.abs(g)[self._order]
+        q = np.zeros(self.K)
+        nz = self._counts > 0
+        q[nz] = np.maximum.reduceat(a, self._starts[nz])
+        return q / self.v_ref
+
+    def _columns(self, burns: np.ndarray) -> np.ndarray:
+        """Columns of the burns, grouped by burn in the order of ``burns``."""
+        d = self._counts[burns]
+        within = np.arange(d.sum()) - np.repeat(np.cumsum(d) - d, d)
+        return self._order[np.repeat(self._starts[burns], d) + within]
+
+    def zero_burns(self, scenario) -> list:
+        """One immutable zero :class:`BurnResult` per burn (cached: the burns never change under resolve).
+
+        Burns outside S have exactly zero Δv, so a plan shares these objects
+        and creates BurnResults only for the burns in S.
+        """
+        if self._zero is None or self._zero[0] is not scenario.burns:
+            z = np.zeros(3)
+            z.setflags(write=False)
+            self._zero = (scenario.burns, [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0)
+                                           for b in scenario.burns])
+        return self._zero[1]
+
+    # ------------------------------------------------------------------ reduced problem
+    def _reduced(self, burns: np.ndarray, settings_key, make_settings) -> _Reduced:
+        key = burns.tobytes() + repr(settings_key).encode()
+        red = self._cache.get(key)
+        if red is not None:
+            self._cache.move_to_end(key)
+            return red
+        import clarabel
+
+        cols = self._columns(burns)
+        n = self.Bs.shape[0]
+        p = cols.size
+        Bsub = self.Bs[:, cols]
+        # CSC assembled directly (scipy's stacking costs more than the solve).
+        # Every variable column holds the n equality entries (dense: n ≈ 10)
+        # over its −1 in the cone rows; rows are [equality (n); cone rows].
+        colB = np.vstack([Bsub, -np.ones((1, p))]).T  # (p, n + 1)
+        if self.kind == "l2":
+            # x = [y_S (p), t (|S|)]: min v_ref Σ t_k, B_s,S y = r, (t_k, y_k) ∈ SOC.
+            d = self._counts[burns]
+            nb = burns.size
+            nx = p + nb
+            c = np.concatenate([np.zeros(p), np.full(nb, self.v_ref)])
+            first = np.concatenate([[0], np.cumsum(d + 1)[:-1]])  # cone row of t_k
+            y_rows = np.repeat(first + 1, d) + (np.arange(p) - np.repeat(np.cumsum(d) - d, d))
+            data = np.concatenate([colB.ravel(), -np.ones(nb)])
+            idx = np.concatenate([np.column_stack([np.tile(np.arange(n), (p, 1)), n + y_rows]).ravel(), n + first])
+            nnz = np.concatenate([np.full(p, n + 1), np.ones(nb, dtype=int)])
+            cones = [clarabel.ZeroConeT(n)] + [clarabel.SecondOrderConeT(int(di) + 1) for di in d]
+        else:
+            # x = [y⁺, y⁻] ≥ 0: min v_ref Σ(y⁺ + y⁻), B_s,S (y⁺ − y⁻) = r.
+            nx = 2 * p
+            c = np.full(nx, self.v_ref)
+            colBm = colB.copy()
+            colBm[:, :n] *= -1.0
+            data = np.concatenate([colB.ravel(), colBm.ravel()])
+            rows_eq = np.tile(np.arange(n), (nx, 1))
+            idx = np.column_stack([rows_eq, n + np.arange(nx)]).ravel()
+            nnz = np.full(nx, n + 1)
+            cones = [clarabel.ZeroConeT(n), clarabel.NonnegativeConeT(nx)]
+        indptr = np.concatenate([[0], np.cumsum(nnz)])
+        A = sps.csc_matrix((data, idx, indptr), shape=(n + nx, nx))
+        P = sps.csc_matrix((nx, nx))
+        solver = clarabel.DefaultSolver(P, c, A, np.zeros(n + nx), cones, make_settings())
+        red = _Reduced(burns=burns, cols=cols, solver=solver, pinv=np.linalg.pinv(Bsub), n_cone=nx)
+        self._cache[key] = red
+        if len(self._cache) > CACHE_SIZE:
+            self._cache.popitem(last=False)
+        return red
+
+    def _solve_reduced(self, red: _Reduced, r: np.ndarray):
+        n = r.size
+        red.solver.update(b=np.concatenate([r, np.zeros(red.n_cone)]))
+        sol = red.solver.solve()
+        if str(sol.status) != "Solved":
+            return None, sol
+        x = np.asarray(sol.x)
+        p = red.cols.size
+        y_s = x[:p] if self.kind == "l2" else x[:p] - x[p:]
+        nu = np.asarray(sol.z)[:n]
+        return (y_s, nu), sol
+
+    # ------------------------------------------------------------------ column generation
+    def solve(self, r: np.ndarray, active: np.ndarray, settings_key=(), make_settings=None):
+        """Solve (P) for the scaled right-hand side ``r`` from the last active burns.
+
+        Parameters
+        ----------
+        r : ndarray (n,)
+            ``w ⊙ (s_c − A s0)``.
+        active : ndarray of bool (n_burns,)
+            Burns active in the last solution.
+        settings_key : hashable
+            Identifies ``make_settings()`` for the cache.
+        make_settings : callable
+            Returns a ``clarabel.DefaultSettings``.
+
+        Returns
+        -------
+        ReducedSolution, or (None, reason) when the full problem should be solved instead.
+        """
+        inS = self.initial_set(np.asarray(active, dtype=bool))
+        if inS.sum() > MAX_SHARE * self.K:
+            return None, "the active set is not smaller than the problem"
+        t_solve = 0.0
+        iters = 0
+        for rnd in range(1, MAX_ROUNDS + 1):
+            burns = np.flatnonzero(inS)
+            red = self._reduced(burns, settings_key, make_settings)
+            out, sol = self._solve_reduced(red, r)
+            t_solve += float(sol.solve_time)
+            iters += int(sol.iterations)
+            if out is None:
+                return None, f"reduced problem status {sol.status}"
+            y_s, nu = out
+            q = self.primer_norms(nu)
+            q_out = np.where(inS, -np.inf, q)
+            viol = q_out > 1.0 + self.tol
+            if not viol.any():
+                y = np.zeros(self.Bs.shape[1])
+                y[red.cols] = y_s
+                qmax = float(q.max(initial=0.0))
+                # Weak duality: ν / max(1, q_max) is feasible for (D), so the full
+                # optimum is ≥ −rᵀν / max(1, q_max); F_S is attained by y.
+                if self.kind == "l2":
+                    d = self._counts[burns]
+                    seg = np.repeat(np.arange(burns.size), d)
+                    F = self.v_ref * float(np.sqrt(np.bincount(seg, weights=y_s * y_s)).sum())
+                else:
+                    F = self.v_ref * float(np.abs(y_s).sum())
+                D = -float(r @ nu) / max(1.0, qmax)
+                info = {
+                    "strategy": "active-set",
+                    "burns": int(burns.size),
+                    "columns": int(red.cols.size),
+                    "rounds": rnd,
+                    "certificate": qmax,
+                    "certificate_outside": float(q_out.max(initial=0.0)) if (~inS).any() else 0.0,
+                    "gap_bound": max(0.0, F - D) / max(abs(F), 1e-300),
+                    "tol": self.tol,
+                    "solver_iterations": iters,
+                }
+                return ReducedSolution(y=y, burns=burns, nu=nu, cols=red.cols, pinv=red.pinv, info=info, solve_time=t_solve), None
+            # Peaks of q over the (time-ordered) burns: one per cluster of violators.
+            left = np.concatenate([[-np.inf], q_out[:-1]])
+            right = np.concatenate([q_out[1:], [-np.inf]])
+            peaks = viol & (q_out >= left) & (q_out >= right)
+            cand = np.flatnonzero(peaks if peaks.any() else viol)
+            pick = cand[np.argsort(q_out[cand])[::-1][:ADD_PER_ROUND]]
+            for dk in (-1, 0, 1):
+                inS[np.clip(pick + dk, 0, self.K - 1)] = True
+            if inS.sum() > MAX_SHARE * self.K:
+                return None, f"column generation reached {MAX_SHARE:.0%} of the burns after {rnd} rounds"
+        return None, f"no certificate after {MAX_ROUNDS} rounds"
+
+
+def sparse_plan(system: LinearSystem, dv: np.ndarray, burns_in: np.ndarray, method: str, *, zero_burns=None,
+                **extra) -> Plan:
+    """:func:`rpoplan._plan.make_plan` for a ``dv`` that is exactly zero outside the burns ``burns_in``.
+
+    The constraint check propagates only those burns (a zero Δv adds exactly
+    zero to every later state, so the values equal a propagation through all
+    burns); the burn list still has every burn of the system, the zero ones
+    taken from ``zero_burns`` (:meth:`ActiveSet.zero_burns`) when given.
+    """
+    sc = system.scenario
+    dv = np.asarray(dv, dtype=float).reshape(-1)
+    burns_in = np.asarray(burns_in)
+    keep = np.zeros(len(sc.burns), dtype=bool)
+    keep[burns_in] = True
+    cmask = keep[system.col_burn]
+    cidx = np.flatnonzero(cmask)
+    remap = np.cumsum(keep) - 1
+    sub_sc = dataclasses.replace(sc, burns=tuple(sc.burns[k] for k in burns_in))
+    sub = dataclasses.replace(
+        system, scenario=sub_sc, B=system.B[:, cidx], col_labels=tuple(system.col_labels[j] for j in cidx),
+        col_burn=remap[system.col_burn[cidx]], col_axis=system.col_axis[cidx],
+    )
+    plan = make_plan(sub, dv[cidx], method, **extra)
+    if zero_burns is None:
+        z = np.zeros(3)
+        z.setflags(write=False)
+        zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in sc.burns]
+    burns = list(zero_burns)
+    for k, br in zip(burns_in, plan.burns):  # make_plan's read-only results for the burns in S
+        burns[k] = br
+    dv.setflags(write=False)
+    return dataclasses.replace(plan, scenario=sc, system=system, dv=dv, burns=tuple(burns))

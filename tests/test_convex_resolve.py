@@ -1,0 +1,207 @@
+"""Active-set re-solve (rpoplan.convex._active_set): equal to a fresh full solve, certified, or not taken.
+
+Every expectation is a fresh full ``solve_convex`` of the same scenario or an
+independent evaluation of the dual certificate from the assembled B.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import rpoplan
+from rpoplan import ScenarioError
+from rpoplan.convex import build_model, solve_convex
+from rpoplan.convex._active_set import CERT_TOL
+from rpoplan.convex._formulation import REDUCED_SETTINGS
+
+ROOT = Path(__file__).resolve().parents[1]
+PROBLEMS = ROOT / "problems"
+GRID = PROBLEMS / "dannemiller-grid.toml"
+BOUNDED = PROBLEMS / "dannemiller-overactuated-bounded.toml"
+OVER = PROBLEMS / "dannemiller-overactuated.toml"
+REL = 1e-6
+
+#: Initial-state changes (ft, ft/s): small, moderate, and two that move the burns to other
+#: grid times.  (Changes that bring the chaser to the target at TPI are avoided: there the
+#: elevation angle of a position ~0 is ill-conditioned for the propagated check.)
+PERTURBATIONS = {
+    "small": [2000.0, -100.0, 300.0, 0.1, 0.02, -0.05],
+    "moderate": [20_000.0, 500.0, 3000.0, 1.0, 0.2, 0.5],
+    "large": [-150_000.0, 5000.0, -20_000.0, -8.0, 1.5, 2.0],
+    "range": [-200_000.0, 0.0, -30_000.0, 0.0, 0.0, 0.0],
+}
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return rpoplan.load_scenario(GRID)
+
+
+@pytest.fixture(scope="module")
+def base(scenario):
+    return solve_convex(scenario, method="min-fuel")
+
+
+def _fresh_model(scenario, method="min-fuel"):
+    model = build_model(scenario, method)
+    model.solve()
+    return model
+
+
+def _assert_constraints_met(plan, rel=REL):
+    sy = plan.system
+    scale = np.linalg.norm(sy.B, axis=1) * np.linalg.norm(plan.dv) + np.abs(sy.rhs())
+    assert np.all(np.abs(sy.residual(plan.dv)) <= rel * scale)
+    for c, sc_i in zip(plan.constraints, scale):  # propagated check (make_plan)
+        unit_scale = max(abs(c.target), 1.0) if c.label.startswith("elevation") else sc_i
+        assert abs(c.residual) <= rel * unit_scale, c
+
+
+def _certificate(plan):
+    """max_k ‖B_kᵀ λ‖₂ over every burn of the full system, from the assembled B."""
+    sy = plan.system
+    g = sy.B.T @ plan.info["eq_dual"]
+    return float(np.sqrt(np.bincount(sy.col_burn, weights=g * g)).max())
+
+
+def _fresh(sc, method="min-fuel", **kw):
+    return solve_convex(sc, method=method, **kw)
+
+
+def _assert_same_plan(again, sc, method="min-fuel"):
+    """``again`` equals a fresh full solve of ``sc``: objective, constraints, active burns, burns."""
+    fresh = _fresh(sc, method)
+    assert again.objective == pytest.approx(fresh.objective, rel=1e-7)
+    _assert_constraints_met(again)
+    # Σ‖Δv_k‖ is not strictly convex: along its flat directions (one burn shared by
+    # adjacent grid times) the burns are fixed only to ~√gap, and at Clarabel's default
+    # gap 1e-8 a grid neighbour of a burn can carry ~1e-3 ft/s, just above the 1e-5
+    # "active" threshold.  The reduced problems are solved to gap 1e-10, so the active
+    # burns are compared with a full solve to the same gap.
+    tight = _fresh(sc, method, solver_options=REDUCED_SETTINGS)
+    assert tight.status == "optimal"
+    assert again.info["active_burns"] == tight.info["active_burns"]
+    assert again.objective == pytest.approx(tight.objective, rel=1e-8)
+    assert np.linalg.norm(again.dv - fresh.dv) <= 1e-3 * np.linalg.norm(fresh.dv)
+
+
+# --------------------------------------------------------------------------- equal to the full solve
+@pytest.mark.parametrize("which", list(PERTURBATIONS))
+def test_active_set_resolve_equals_fresh_full_solve(scenario, which):
+    model = _fresh_model(scenario)
+    s0 = np.array(scenario.s0) + np.array(PERTURBATIONS[which])
+    again = model.resolve(s0=s0)
+    info = again.info["resolve"]
+    assert info["strategy"] == "active-set"
+    assert info["burns"] < len(model.system.scenario.burns) // 2
+    _assert_same_plan(again, scenario.with_initial_state(s0))
+    # The certificate, recomputed independently on all burns: ‖p_k‖ ≤ 1 + tol.
+    assert _certificate(again) == pytest.approx(info["certificate"], abs=1e-12)
+    assert info["certificate"] <= 1 + CERT_TOL and info["gap_bound"] <= 1e-7
+    assert again.info["lawden_ok"] is True and again.info["primer_max_nodes"] <= 1 + 1e-7
+    # Exact zeros outside the final set; the plan still lists every burn.
+    assert np.count_nonzero(again.dv) == info["columns"] and len(again.burns) == len(model.system.scenario.burns)
+
+
+def test_large_change_moves_the_burns_and_needs_several_rounds(scenario, base):
+    model = _fresh_model(scenario)
+    s0 = np.array(scenario.s0) + np.array(PERTURBATIONS["large"])
+    again = model.resolve(s0=s0)
+    assert set(again.info["active_burns"]) - set(base.info["active_burns"])  # new burn times
+    assert again.info["resolve"]["rounds"] > 1
+    _assert_same_plan(again, scenario.with_initial_state(s0))
+
+
+def test_column_generation_from_the_named_burns_alone(scenario, base):
+    # Start with no active burn: S is the five named burns; the loop must find the grid burns.
+    model = _fresh_model(scenario)
+    model._last_active[:] = False
+    again = model.resolve(s0=scenario.s0)
+    assert again.info["resolve"]["rounds"] >= 2
+    _assert_same_plan(again, scenario)
+
+
+def test_sequence_of_resolves_and_back(scenario, base):
+    model = _fresh_model(scenario)
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        s0 = np.array(scenario.s0) + rng.normal(scale=[20_000, 500, 3000, 1, 0.2, 0.5])
+        plan = model.resolve(s0=s0)
+        assert plan.info["resolve"]["strategy"] == "active-set"
+        _assert_constraints_met(plan)
+    back = model.resolve(s0=scenario.s0)
+    _assert_same_plan(back, scenario)
+    # The cvxpy objects see the active-set point (user expressions stay meaningful).
+    assert model.problem.objective.value == pytest.approx(back.objective, rel=1e-12)
+    assert np.allclose(model.row_scale * np.asarray(model.equality.dual_value), back.info["eq_dual"])
+
+
+def test_new_constraint_values_take_the_active_set_path(scenario):
+    model = _fresh_model(scenario)
+    s_c = np.array(model.system.s_c)
+    s_c[model.system.row_labels.index("z@NSR")] = 9000.0
+    plan = model.resolve(s_c=s_c)
+    assert plan.info["resolve"]["strategy"] == "active-set"
+    assert {c.label: c.achieved for c in plan.constraints}["z@NSR"] == pytest.approx(9000.0, rel=1e-9)
+    full = model.resolve(s_c=s_c, strategy="full")
+    assert full.info["resolve"] == {"strategy": "full", "reason": "requested"}
+    assert plan.objective == pytest.approx(full.objective, rel=1e-7)
+
+
+def test_l1_objective_uses_the_infinity_norm_certificate(scenario):
+    sc = dataclasses.replace(scenario, extensions={**scenario.extensions,
+                                                   "grid": dataclasses.replace(scenario.extensions["grid"], count=60)})
+    model = _fresh_model(sc, "min-fuel-l1")
+    s0 = np.array(sc.s0) + np.array(PERTURBATIONS["moderate"])
+    again = model.resolve(s0=s0)
+    info = again.info["resolve"]
+    assert info["strategy"] == "active-set"
+    fresh = solve_convex(sc.with_initial_state(s0), method="min-fuel-l1")
+    assert again.objective == pytest.approx(fresh.objective, rel=1e-7)
+    _assert_constraints_met(again)
+    g = np.abs(again.system.B.T @ again.info["eq_dual"])  # ‖p_k‖∞ per column
+    assert g.max() == pytest.approx(info["certificate"], abs=1e-12) and g.max() <= 1 + CERT_TOL
+
+
+# --------------------------------------------------------------------------- where the full path is kept
+def test_caps_bounds_and_path_constraints_take_the_full_path():
+    model = _fresh_model(rpoplan.load_scenario(BOUNDED))
+    s0 = np.array(model.system.scenario.s0) + np.array([2000.0, -100.0, 300.0, 0.1, 0.02, -0.05])
+    plan = model.resolve(s0=s0)
+    assert plan.info["resolve"]["strategy"] == "full"
+    assert "caps, bounds or path constraints" in plan.info["resolve"]["reason"]
+    with pytest.raises(ScenarioError, match="does not apply"):
+        model.resolve(s0=s0, strategy="active-set")
+
+
+def test_grid_cap_energy_objective_and_other_solvers_take_the_full_path(scenario):
+    capped = dataclasses.replace(scenario, extensions={
+        **scenario.extensions, "grid": dataclasses.replace(scenario.extensions["grid"], count=40, max_dv=30.0)})
+    plan = _fresh_model(capped).resolve(s0=capped.s0)
+    assert plan.info["resolve"]["strategy"] == "full" and "max_dv" in plan.info["resolve"]["reason"]
+    plan = _fresh_model(scenario, "min-energy").resolve(s0=scenario.s0)
+    assert plan.info["resolve"]["strategy"] == "full" and "separable norm" in plan.info["resolve"]["reason"]
+    model = _fresh_model(scenario)
+    plan = model.resolve(s0=scenario.s0, solver="ECOS")
+    assert plan.info["resolve"]["strategy"] == "full" and plan.solver == "ECOS"
+    import cvxpy as cp
+
+    ext = model.extended(constraints=[cp.norm(model.burn_dv("NC")) <= 60.0])
+    assert ext.resolve(s0=scenario.s0).info["resolve"]["strategy"] == "full"
+
+
+def test_no_previous_solution_and_few_burns_take_the_full_path(scenario):
+    plan = build_model(scenario, "min-fuel").resolve(s0=scenario.s0)
+    assert plan.info["resolve"] == {"strategy": "full", "reason": "no previous solution"}
+    over = _fresh_model(rpoplan.load_scenario(OVER))  # five named burns: nothing to leave out
+    plan = over.resolve(s0=over.system.scenario.s0)
+    assert plan.info["resolve"]["strategy"] == "full" and "not smaller" in plan.info["resolve"]["reason"]
+
+
+def test_unknown_strategy_is_a_scenario_error(scenario):
+    with pytest.raises(ScenarioError, match="strategy"):
+        _fresh_model(scenario).resolve(s0=scenario.s0, strategy="fast")
