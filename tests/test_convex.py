@@ -6,10 +6,7 @@ Reference values are never typed in: every expectation is an exact solve
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import json
-import math
 import subprocess
 import sys
 import tomllib

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
 import tomllib
@@ -14,7 +13,7 @@ import pytest
 import rpoplan
 from rpoplan import InfeasibleError, ScenarioError
 from rpoplan._scenario import Scenario
-from rpoplan.convex import build_model, expand_grid, position_maps, primer_vector, solve_convex
+from rpoplan.convex import expand_grid, position_maps, primer_vector, solve_convex
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"

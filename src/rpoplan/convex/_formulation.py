@@ -39,7 +39,7 @@ import scipy.sparse as sps
 from .._assembly import LinearSystem, assemble
 from .._errors import InfeasibleError, ScenarioError, SolverError, UncontrollableError
 from .._plan import Plan, make_plan
-from .._scenario import AXES, ANGLE_KEYS, Scenario, load_scenario
+from .._scenario import ANGLE_KEYS, Scenario, load_scenario
 from ._active_set import ActiveSet, sparse_plan
 from ._grid import expand_grid, grid_burn_mask, grid_of
 from ._path import position_maps

@@ -33,6 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .._errors import ScenarioError, suggest
+from .._validate import check_keys, number, table, type_name
 from .._scenario import AXES
 
 __all__ = ["GridSpec", "PathConstraint", "parse_grid", "parse_path"]
@@ -42,27 +43,12 @@ _PATH_KEYS = ("at", "time", "name", "cone", "keep_out", "box")
 _PATH_KINDS = ("cone", "keep_out", "box")
 
 
-def _tname(v: Any) -> str:
-    return type(v).__name__
-
-
 def _num(v: Any, field: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ScenarioError(f"expected a finite number, got {v!r} ({_tname(v)})", field=field)
-    return float(v)
+    return number(v, field)
 
 
 def _keys(d: Any, allowed, field: str, required=()) -> Mapping[str, Any]:
-    if not isinstance(d, Mapping):
-        raise ScenarioError(f"expected a table, got {d!r} ({_tname(d)})", field=field)
-    for k in d:
-        if k not in allowed:
-            raise ScenarioError(
-                f"unknown key {k!r}{suggest(k, allowed)}; valid keys: {', '.join(allowed)}", field=f"{field}.{k}"
-            )
-    for k in required:
-        if k not in d:
-            raise ScenarioError(f"missing required key {k!r}", field=f"{field}.{k}")
+    check_keys(table(d, field), allowed, field, required)
     return d
 
 
@@ -146,7 +132,7 @@ def parse_grid(raw: Any, *, t0: float, events: Mapping[str, float], field: str =
     lo = 2 if incl else 1
     if isinstance(n, bool) or not isinstance(n, int) or n < lo:
         raise ScenarioError(
-            f"expected an integer ≥ {lo}, got {n!r} ({_tname(n)})"
+            f"expected an integer ≥ {lo}, got {n!r} ({type_name(n)})"
             + ("; with include_endpoints = true the grid needs both ends" if incl else ""),
             field=f"{field}.count",
         )
