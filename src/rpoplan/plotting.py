@@ -15,7 +15,15 @@ import numpy as np
 
 from ._errors import ScenarioError
 
-__all__ = ["plot_plan", "plot_primer", "plot_glideslope", "plot_verification", "save_figure", "FIGURE_FORMATS"]
+__all__ = [
+    "plot_plan",
+    "plot_primer",
+    "plot_glideslope",
+    "plot_verification",
+    "plot_comparison",
+    "save_figure",
+    "FIGURE_FORMATS",
+]
 
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 
@@ -250,6 +258,51 @@ def plot_verification(result, path=None):
     ay.set_ylabel(f"out-of-plane y [{u}]")
     ay.grid(True, alpha=0.3)
     ay.legend(loc="best", fontsize=9)
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def plot_comparison(report, path=None):
+    """Wall time and objective error per back-end of a solver cross-validation (``rpoplan compare``).
+
+    Parameters
+    ----------
+    report : rpoplan.solvers.Comparison
+        From :func:`rpoplan.solvers.cross_validate`.
+    path : str or os.PathLike, optional
+
+    Back-ends that agree are drawn in blue, those that disagree in red; a
+    back-end without a solution has no objective-error bar and is marked "no
+    solution" (or "skipped").
+    """
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    rows = list(report.rows)
+    names = [r.solver for r in rows]
+    y = np.arange(len(rows))
+    colors = ["C0" if r.agrees else ("0.6" if r.agrees is None else "C3") for r in rows]
+    fig, (at, ae) = plt.subplots(1, 2, figsize=(12, 0.35 * len(rows) + 1.8), layout="constrained", sharey=True)
+    times = [max(r.result.time_s, 1e-6) for r in rows]
+    at.barh(y, times, color=colors)
+    at.set_xscale("log")
+    at.set_xlabel("wall time [s]")
+    at.set_yticks(y, names)
+    at.invert_yaxis()
+    at.grid(True, axis="x", alpha=0.3)
+    errs = [r.objective_error for r in rows]
+    floor = 1e-17  # an exact match has error 0: drawn at the floor of the log axis
+    ae.barh(y, [max(e, floor) if e is not None else 0.0 for e in errs], color=colors)
+    for k, (e, r) in enumerate(zip(errs, rows)):
+        if e is None:
+            ae.text(floor, k, " skipped" if r.agrees is None else " no solution", va="center", fontsize=8)
+    ae.set_xscale("log")
+    ae.set_xlim(left=floor)
+    ae.set_xlabel("relative objective error vs the reference [–]")
+    ae.grid(True, axis="x", alpha=0.3)
+    f = report.formulation
+    fig.suptitle(f"{f.name}: {f.kind} ({f.problem_class}), reference {report.reference.label}", fontsize=10)
     if path is not None:
         save_figure(fig, path)
     return fig

@@ -1,0 +1,75 @@
+"""Solver back-ends: which are installed, one uniform call, and cross-validation (issue 6).
+
+"Which solver can I trust for this problem, and how far apart are they?"
+
+* :func:`available_backends` — the conic back-ends cvxpy can reach and the QP
+  back-ends qpsolvers can reach here (``pip install 'rpoplan[solvers]'`` adds
+  the open-source set).
+* :func:`formulate` — an rpoplan problem (exact-as-equality, least-fuel SOCP,
+  its ℓ1 LP and energy QP variants, the glideslope QP) as a
+  :class:`Formulation` that can hand its data to either interface.
+* :func:`solve_formulation` — solve it with one named back-end; a
+  :class:`BackendResult` with status, objective, primal and dual solution,
+  iterations and wall time, and self-checks.
+* :func:`cross_validate` — every applicable back-end against the reference
+  (exact solve, closed form, or tightly solved Clarabel), with the tolerances
+  of :data:`TOLERANCES`.  Also ``rpoplan compare PROBLEM.toml``.
+
+Importing this package does not import cvxpy or qpsolvers; they are loaded
+when a back-end list is first asked for or a problem is built.  See
+docs/solvers.md.
+"""
+
+from __future__ import annotations
+
+from ._compare import Comparison, ComparisonRow, applicable_backends, cross_validate, solve_formulation
+from ._formulation import KINDS, METHODS, REFERENCE_OPTIONS, Formulation, Reference, default_method, formulate
+from ._registry import (
+    FIRST_ORDER,
+    INSTALL_HINTS,
+    PD_ONLY,
+    PROBLEM_CLASSES,
+    Backend,
+    available_backends,
+    available_solvers,
+    conic_backends,
+    get_backend,
+    qp_backends,
+)
+from ._result import SOLVED, STATUSES, BackendResult
+from ._tolerances import DEFAULT_TOLERANCE, NON_UNIQUE_CLASSES, SOLVER_OPTIONS, TOLERANCES, Tolerance, solver_options, tolerance_for
+
+__all__ = [
+    "Backend",
+    "BackendResult",
+    "Comparison",
+    "ComparisonRow",
+    "DEFAULT_TOLERANCE",
+    "FIRST_ORDER",
+    "INSTALL_HINTS",
+    "PD_ONLY",
+    "Formulation",
+    "KINDS",
+    "METHODS",
+    "NON_UNIQUE_CLASSES",
+    "PROBLEM_CLASSES",
+    "REFERENCE_OPTIONS",
+    "Reference",
+    "SOLVED",
+    "SOLVER_OPTIONS",
+    "STATUSES",
+    "TOLERANCES",
+    "Tolerance",
+    "applicable_backends",
+    "available_backends",
+    "available_solvers",
+    "conic_backends",
+    "cross_validate",
+    "default_method",
+    "formulate",
+    "get_backend",
+    "qp_backends",
+    "solve_formulation",
+    "solver_options",
+    "tolerance_for",
+]

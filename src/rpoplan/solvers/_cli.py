@@ -1,0 +1,83 @@
+"""``rpoplan compare PROBLEM.toml [--method M] [--steps N] [--json] [--plot FILE] [--quiet]``.
+
+Runs one formulation of a scenario through every installed back-end that
+accepts it and prints one line per back-end against the reference.  Exit
+status: 0 when every back-end that ran agrees within its tolerance, 1 when
+any disagrees or fails (including when no reference could be computed), 2 on
+an input error (raised as :class:`~rpoplan.RpoplanError`, printed by the main
+command).  Importing this module imports neither cvxpy nor qpsolvers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+__all__ = ["configure", "run"]
+
+_METHODS = ("exact", "min-fuel", "min-fuel-l1", "min-energy", "glideslope")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the compare subcommand's arguments."""
+    parser.add_argument("problem", metavar="PROBLEM.toml", help="scenario file")
+    parser.add_argument(
+        "--method",
+        choices=_METHODS,
+        default=None,
+        help="formulation (default: glideslope with a [glideslope] table, exact for a square scenario, "
+        "else min-fuel)",
+    )
+    parser.add_argument("--steps", type=int, default=None, metavar="N", help="glideslope QP steps (default: qp_steps)")
+    parser.add_argument(
+        "--solver",
+        action="append",
+        metavar="NAME",
+        help="only this back-end (repeatable), e.g. ECOS or qpsolvers:osqp",
+    )
+    parser.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    parser.add_argument("--plot", metavar="FILE", help="bar chart of time and objective error per back-end (.png, .svg, .pdf)")
+    parser.add_argument("--quiet", action="store_true", help="print nothing but errors (the exit status tells)")
+    parser.epilog = (
+        "examples:\n  rpoplan compare problems/dannemiller-numerical-example.toml\n"
+        "  rpoplan compare problems/dannemiller-overactuated.toml --method min-fuel-l1 --json\n"
+        "  rpoplan compare problems/glideslope-rbar-cygnus.toml --steps 500 --plot solvers.png\n\n"
+        "exit status: 0 all back-ends agree, 1 some disagree or fail, 2 input error"
+    )
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+
+
+def _progress(args):
+    if args.quiet or not sys.stderr.isatty():
+        return None
+
+    def show(i: int, n: int, key: str) -> None:
+        print(f"\r\033[K[{i + 1}/{n}] {key} …", end="", file=sys.stderr, flush=True)
+
+    return show
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load, cross-validate, print; returns the exit status."""
+    from .. import cli as _main_cli
+    from .._scenario import load_scenario
+    from ._compare import cross_validate
+
+    _main_cli.check_outputs(args)
+    sc = load_scenario(args.problem)
+    show = _progress(args)
+    report = cross_validate(sc, args.method, steps=args.steps, backends=args.solver, progress=show)
+    if show is not None:
+        print("\r\033[K", end="", file=sys.stderr, flush=True)
+    if args.json:
+        print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
+    elif not args.quiet:
+        print(report.table())
+    if args.plot:
+        from .. import plotting
+
+        plotting.plot_comparison(report, args.plot)
+        if not args.quiet:
+            print(f"figure written to {args.plot}", file=sys.stderr)
+    return 0 if report.all_agree else 1
