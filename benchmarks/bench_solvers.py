@@ -9,7 +9,7 @@ Every applicable installed back-end is run once per size through
 :func:`rpoplan.solvers.cross_validate` (wall time of the back-end call, which
 for cvxpy back-ends includes cvxpy's compilation for that back-end).  A
 back-end is not run at a size when its time at the previous size, scaled
-quadratically with the size, exceeds 30 s (the table says so).
+with the cube of the size, exceeds 30 s (the table says so).
 
     python benchmarks/bench_solvers.py            # writes benchmarks/results/solvers.md
 """
@@ -52,9 +52,9 @@ def run_series(label, sizes, make, out_rows):
         run, skip = [], {}
         for b in backends:
             prev = last.get(b.key)
-            # Quadratic extrapolation: several back-ends grow faster than linearly
-            # (a linear rule let one run > 8 min at the LP grid N = 1000).
-            if prev is not None and prev[1] * (n / prev[0]) ** 2 > LIMIT:
+            # Cubic extrapolation (dense factorisations): a quadratic rule still let
+            # one LP back-end run > 8 min at the grid N = 1000.
+            if prev is not None and prev[1] * (n / prev[0]) ** 3 > LIMIT:
                 skip[b.key] = f"skipped (> {LIMIT:.0f} s predicted from {prev[1]:.1f} s at N={prev[0]})"
             else:
                 run.append(b)
