@@ -18,6 +18,7 @@ _SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "glideslope": ("rpoplan.glideslope._cli", "compare the RPOP glideslope and optimal fixed-direction laws"),
     "verify": ("rpoplan.verify._cli", "propagate a plan in two-body dynamics and optionally iterate it to meet the constraints there"),
     "sweep": ("rpoplan.sweep._cli", "run a Monte Carlo dispersion sweep of a scenario's burn plan"),
+    "compare": ("rpoplan.solvers._cli", "cross-validate a formulation across every installed solver back-end"),
 }
 
 _EPILOG_SOLVE = """examples:
@@ -149,7 +150,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rpoplan",
         description="Plan spacecraft rendezvous maneuvers with CW targeting and convex optimisation.",
-        epilog="run 'rpoplan COMMAND --help' for the options of a command",
+        epilog=(
+            "examples:\n"
+            "  rpoplan problems\n"
+            "  rpoplan solve problems/dannemiller-numerical-example.toml --plot plan.png\n"
+            "  rpoplan glideslope problems/glideslope-vbar-shuttle.toml --simulate\n\n"
+            "run 'rpoplan COMMAND --help' for the options and examples of a command"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"rpoplan {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
