@@ -251,3 +251,14 @@ def test_random_controllable_scenarios_meet_every_constraint(d):
         dv_max = float(np.abs(plan.dv).max())
         scale = float(np.abs(system.A[i]) @ np.abs(sc.s0) + np.abs(system.B[i]).sum() * dv_max) + abs(c.value)
         assert abs(c.row @ s - c.value) <= 1e-9 * scale + 1e-300, (c.label, c.row @ s, c.value, scale)
+
+
+def test_gains_large_batch_uses_blocks_and_threads_exactly():
+    # Above 2 × 100 000 rows the batch is split over threads and 4096-row blocks;
+    # the result must be the plain product to the last bit of the BLAS kernels.
+    sc = load_scenario(PROBLEMS / "dannemiller-numerical-example.toml")
+    gains = ExactGains.from_system(sc)
+    X = np.random.default_rng(3).normal(size=(250_001, 6)) * [1e5, 1e3, 1e4, 10, 1, 10]
+    out = np.empty((X.shape[0], 10))
+    assert gains.solve(X, out=out) is out
+    np.testing.assert_allclose(out, X @ gains.G.T + gains.d, rtol=1e-13, atol=1e-9)

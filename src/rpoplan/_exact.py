@@ -20,6 +20,14 @@ DEFAULT_MAX_CONDITION = 1e10
 # Rows per block in ExactGains.solve: 4096 × 7 doubles ≈ 230 kB stays in L2;
 # larger blocks were measured 3× slower here (benchmarks/bench_core.py).
 _CHUNK = 4096
+# Threads pay off only above this many rows each.
+_ROWS_PER_THREAD = 100_000
+
+
+def _cpu_count() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 def _as_system(obj) -> LinearSystem:
     if isinstance(obj, LinearSystem):
@@ -171,7 +179,19 @@ class ExactGains:
             return self.G @ X + self.d
         n = X.shape[0]
         res = np.empty((n, self.d.size)) if out is None else out
-        self._solve_range(X, res, 0, n)
+        workers = min(_cpu_count(), n // _ROWS_PER_THREAD)
+        if workers <= 1:
+            self._solve_range(X, res, 0, n)
+            return res
+        # The blocks are below OpenBLAS's own threading threshold, so they are
+        # spread over threads here (matmul releases the GIL).
+        from concurrent.futures import ThreadPoolExecutor
+
+        edges = np.linspace(0, n, workers + 1).astype(int)
+        with ThreadPoolExecutor(workers) as pool:
+            jobs = [pool.submit(self._solve_range, X, res, edges[k], edges[k + 1]) for k in range(workers)]
+            for job in jobs:
+                job.result()
         return res
 
     def _solve_range(self, X: np.ndarray, res: np.ndarray, lo: int, hi: int) -> None:
