@@ -1,0 +1,266 @@
+"""Sweep benchmarks: every figure as a ratio to its limit or peer, measured in one run.
+
+* exact batch targeting (``ExactGains.solve``) vs a bare numpy matmul of the
+  same shapes (goal ≤ 1.5×), in alternating rounds (OpenBLAS's timing of the
+  bare (n×6)@(6×10) product is bimodal here: it sometimes threads it over both
+  cores), median and range;
+* exact sweep throughput (samples/s), exact percentiles and histogram sketch,
+  including a 10⁸-sample sweep;
+* convex re-solve as the sweep does it (``ConvexModel.resolve``, full DPP path,
+  cold) vs a fresh cvxpy build-and-solve (goal ≥ 10× faster) and vs a direct
+  Clarabel call on the same conic data (goal ≤ 2×); cvxpy's bare
+  ``problem.solve`` for reference;
+* local sweep throughput vs worker processes (1, 2), exact and convex;
+* Dask LocalCluster (2 single-threaded worker processes) vs 2 local processes
+  on the same sweeps (results checked identical);
+* ``rpoplan solve`` and ``rpoplan sweep`` whole-process time vs
+  ``python -c "import numpy"``.
+
+The machine is shared with other jobs: rounds alternate and medians are
+reported.  Writes ``benchmarks/results/sweep.md``.  Run::
+
+    python benchmarks/bench_sweep.py [--big 100000000] [--convex-samples 3000]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+import rpoplan
+from rpoplan.sweep import Dispersion, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+DISPERSED = ROOT / "problems" / "dannemiller-dispersed.toml"
+OVERACT = ROOT / "problems" / "dannemiller-overactuated.toml"
+SIGMA = [1000.0, 1000.0, 1000.0, 1.0, 1.0, 1.0]
+
+
+def best_of(fn, repeat: int = 3) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def key(res):
+    return [(k, s.mean, s.std, s.p50, s.p95, s.p99, s.max) for k, s in res.stats.items()]
+
+
+def bench_matmul(rows, n: int) -> None:
+    sc = rpoplan.load_scenario(DISPERSED)
+    gains = rpoplan.precompute_gains(sc)
+    X = sc.s0 + np.random.default_rng(0).normal(size=(n, 6))
+    out = np.empty((n, gains.G.shape[0]))
+    GT_c = np.ascontiguousarray(gains.G.T)
+    tb, tg, ratios = [], [], []
+    for _ in range(7):
+        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out)), best_of(lambda: np.matmul(X, GT_c, out=out)))
+        g = best_of(lambda: gains.solve(X, out=out))
+        tb.append(b), tg.append(g), ratios.append(g / b)
+    rows.append((f"exact batch targeting `ExactGains.solve`, {n:.0e} states", f"{np.median(tg) * 1e3:.1f} ms",
+                 f"bare numpy matmul (n×6)@(6×10) {np.median(tb) * 1e3:.1f} ms (range {min(tb) * 1e3:.1f}–{max(tb) * 1e3:.1f})",
+                 f"{np.median(ratios):.2f}× (range {min(ratios):.2f}–{max(ratios):.2f})", "≤ 1.5×"))
+
+
+def bench_exact_sweep(rows, big: int) -> dict:
+    sc = rpoplan.load_scenario(DISPERSED)
+    out = {}
+    for n, lim in ((10**6, None), (10**7, None), (10**7, 0), (big, None)):
+        kw = {} if lim is None else {"exact_percentile_limit": lim}
+        sweep(sc, samples=10**5, **kw)  # warm-up
+        t = time.perf_counter()
+        r = sweep(sc, samples=n, **kw)
+        dt = time.perf_counter() - t
+        label = "exact percentiles" if r.percentile_method == "exact" else "histogram sketch"
+        out[(n, label)] = n / dt
+        rows.append((f"exact sweep, {n:.0e} samples, 1 process, {label}", f"{dt:.2f} s",
+                     f"{n / dt:.3g} samples/s" + (f"; p99 error bound {r.total.percentile_error:.1e} ft/s"
+                                                 if r.percentile_method == "histogram" else ""),
+                     f"{dt / n * 1e9:.0f} ns/sample", "—"))
+    return out
+
+
+def bench_convex_resolve(rows, rounds: int = 41) -> None:
+    import clarabel
+    import cvxpy as cp
+    import scipy.sparse as sps
+    from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
+        dims_to_solver_cones,
+    )
+
+    from rpoplan.convex import build_model, solve_convex
+
+    sc = rpoplan.load_scenario(OVERACT)
+    disp = Dispersion.from_sigma(SIGMA, seed=5)
+    X = disp.sample(sc.s0, 0, rounds + 1)
+    model = build_model(sc, "min-fuel")
+    model.solve()
+    bare = build_model(sc, "min-fuel")
+    bare.solve()
+    opts = {"solver_options": {"warm_start": False}}
+    import inspect
+
+    if "strategy" in inspect.signature(model.resolve).parameters:
+        opts["strategy"] = "full"
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    t = {k: [] for k in ("fresh", "resolve", "bare", "direct")}
+    for i, x in enumerate(X):
+        scx = sc.with_initial_state(x)
+        t0 = time.perf_counter()
+        fresh = solve_convex(scx, "min-fuel")
+        t["fresh"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        again = model.resolve(s0=x, **opts)
+        t["resolve"].append(time.perf_counter() - t0)
+        assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
+        bare.s0.value = x
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            bare.problem.solve(solver=cp.CLARABEL, warm_start=False)
+        t["bare"].append(time.perf_counter() - t0)
+        data, _, _ = bare.conic_data(cp.CLARABEL)
+        nvar = data["c"].size
+        P = data.get("P")
+        P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
+        args = (P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"]))
+        t0 = time.perf_counter()
+        res = clarabel.DefaultSolver(*args, settings).solve()
+        t["direct"].append(time.perf_counter() - t0)
+        assert str(res.status) == "Solved"
+        if i == 0:  # warm-up round
+            for v in t.values():
+                v.clear()
+    med = {k: statistics.median(v) for k, v in t.items()}
+    rows.append(("convex re-solve as swept (`resolve`, full DPP, cold), over-actuated min-fuel",
+                 f"{med['resolve'] * 1e3:.2f} ms", f"fresh build-and-solve `solve_convex` {med['fresh'] * 1e3:.2f} ms",
+                 f"{med['fresh'] / med['resolve']:.1f}× faster", "≥ 10× faster"))
+    rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.2f} ms",
+                 f"direct `clarabel.DefaultSolver` on the same conic data {med['direct'] * 1e3:.2f} ms",
+                 f"{med['resolve'] / med['direct']:.1f}×", "≤ 2×"))
+    rows.append(("cvxpy bare `problem.solve` with the new s0 (no rpoplan checks)", f"{med['bare'] * 1e3:.2f} ms",
+                 f"direct Clarabel {med['direct'] * 1e3:.2f} ms", f"{med['bare'] / med['direct']:.1f}×", "—"))
+
+
+def bench_workers(rows, n_exact: int, n_convex: int) -> dict:
+    sc = rpoplan.load_scenario(DISPERSED)
+    sco = rpoplan.load_scenario(OVERACT)
+    disp = Dispersion.from_sigma(SIGMA, seed=5)
+    res = {}
+    for label, run in (
+        ("exact", lambda **kw: sweep(sc, samples=n_exact, **kw)),
+        ("convex min-fuel", lambda **kw: sweep(sco, disp, samples=n_convex, method="min-fuel", **kw)),
+    ):
+        n = n_exact if label == "exact" else n_convex
+        r1 = run()
+        t1 = r1.elapsed
+        r2 = run(workers=2)
+        t2 = r2.elapsed
+        assert key(r1) == key(r2)
+        res[label] = (r1, r2)
+        # The pool's fixed cost: a 4-sample sweep on 2 processes (spawn, imports, model build).
+        sc_small = sc if label == "exact" else sco
+        kw = {} if label == "exact" else {"method": "min-fuel"}
+        t0 = sweep(sc_small, disp, samples=4, workers=2, chunk_size=2, **kw).elapsed
+        rows.append((f"{label} sweep, {n:.0e} samples: 1 → 2 local processes", f"{t1:.2f} s → {t2:.2f} s",
+                     (f"{n / t1:.3g} → {n / t2:.3g} samples/s; the 2-process time includes {t0:.2f} s of pool"
+                      f" start (→ {n / max(t2 - t0, 1e-9):.3g} samples/s after it)"),
+                     f"{t1 / t2:.2f}× ({t1 / max(t2 - t0, 1e-9):.2f}× after start)", "≤ 2× (2 cores)"))
+    return res
+
+
+def bench_dask(rows, n_exact: int, n_convex: int, local) -> None:
+    import distributed
+
+    sc = rpoplan.load_scenario(DISPERSED)
+    sco = rpoplan.load_scenario(OVERACT)
+    disp = Dispersion.from_sigma(SIGMA, seed=5)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t0 = time.perf_counter()
+        cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+        client = distributed.Client(cluster)
+        t_start = time.perf_counter() - t0
+        try:
+            for label, run, n in (
+                ("exact", lambda **kw: sweep(sc, samples=n_exact, **kw), n_exact),
+                ("convex min-fuel", lambda **kw: sweep(sco, disp, samples=n_convex, method="min-fuel", **kw), n_convex),
+            ):
+                run(dask=client)  # warm the workers (imports, model build)
+                r = run(dask=client)
+                ref = local[label][1]
+                assert key(r) == key(ref), "dask and local results differ"
+                rows.append((f"{label} sweep, {n:.0e} samples: Dask LocalCluster (2 worker processes, warm)",
+                             f"{r.elapsed:.2f} s", f"2 local processes {ref.elapsed:.2f} s (cold pool); identical statistics",
+                             f"{r.elapsed / ref.elapsed:.2f}×", "—"))
+        finally:
+            client.close()
+            cluster.close()
+    rows.append(("Dask LocalCluster start (2 worker processes)", f"{t_start:.2f} s", "—", "—", "—"))
+
+
+def bench_cli(rows) -> None:
+    def run(cmd):
+        return lambda: subprocess.run(cmd, check=True, capture_output=True)
+
+    t_np = best_of(run([sys.executable, "-c", "import numpy"]), 5)
+    t_solve = best_of(run([sys.executable, "-m", "rpoplan", "solve", str(DISPERSED), "--quiet"]), 5)
+    t_sweep = best_of(run([sys.executable, "-m", "rpoplan", "sweep", str(DISPERSED), "--quiet"]), 5)
+    rows.append(("`rpoplan solve` whole process (exact)", f"{t_solve * 1e3:.0f} ms",
+                 f"`python -c 'import numpy'` {t_np * 1e3:.0f} ms", f"{t_solve / t_np:.2f}×", "—"))
+    rows.append(("`rpoplan sweep` whole process (exact, 10⁵ samples)", f"{t_sweep * 1e3:.0f} ms",
+                 f"`python -c 'import numpy'` {t_np * 1e3:.0f} ms", f"{t_sweep / t_np:.2f}×", "—"))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--matmul-samples", type=int, default=1_000_000)
+    ap.add_argument("--big", type=int, default=100_000_000, help="samples of the large exact sweep")
+    ap.add_argument("--exact-samples", type=int, default=20_000_000, help="exact sweep for the worker/Dask rows")
+    ap.add_argument("--convex-samples", type=int, default=3000)
+    ap.add_argument("--skip-dask", action="store_true")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "sweep.md"))
+    args = ap.parse_args()
+    rows: list[tuple] = []
+    bench_matmul(rows, args.matmul_samples)
+    bench_exact_sweep(rows, args.big)
+    bench_convex_resolve(rows)
+    local = bench_workers(rows, args.exact_samples, args.convex_samples)
+    if not args.skip_dask:
+        bench_dask(rows, args.exact_samples, args.convex_samples, local)
+    bench_cli(rows)
+
+    import cvxpy
+
+    lines = [
+        "# Sweep benchmarks",
+        "",
+        (f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.python_implementation()}"
+         f" {platform.python_version()}, numpy {np.__version__}, cvxpy {cvxpy.__version__}."
+         " Shared with other jobs while measured: medians of alternating rounds where noted, else single runs."
+         " Written by `benchmarks/bench_sweep.py`."),
+        "",
+        "| what | time | baseline / peer (same run) | ratio | goal |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    lines += [f"| {a} | {b} | {c} | {d} | {e} |" for a, b, c, d, e in rows]
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

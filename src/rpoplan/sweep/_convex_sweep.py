@@ -1,0 +1,158 @@
+"""The convex-method sweep kernel: re-solve one DPP model per worker.
+
+:func:`rpoplan.convex.build_model` compiles the problem once with the
+initial state as a cvxpy Parameter; :meth:`ConvexModel.resolve` then changes
+only that parameter and calls the back-end, without recompiling.  Each worker
+process (or Dask worker thread) builds its model once and keeps it in a
+thread-local cache keyed by the scenario's bytes, method and solver.
+Every re-solve is cold (``warm_start=False``) and takes the full DPP path
+(``strategy="full"``, not the active-set path that starts from the previous
+solution), so a sample's result depends on its initial state only, not on
+the samples solved before it on the same worker: local, multi-process and
+Dask sweeps agree bit for bit.
+
+Scenarios hold ``MappingProxyType`` fields, which the standard pickle refuses;
+:func:`pack_scenario` pickles them as dicts that unpickling wraps again (:func:`_mappingproxy`),
+so no global pickle registration is needed.
+"""
+
+from __future__ import annotations
+
+import copyreg
+import hashlib
+import io
+import pickle
+import threading
+import warnings
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from .._errors import RpoplanError, SolverError
+from ._dispersion import sample_range
+from ._exact_sweep import MAX_FAILURES, ChunkResult, magnitudes
+
+__all__ = ["ConvexSpec", "model_for", "pack_scenario", "run_convex_chunk", "unpack_scenario"]
+
+
+def _mappingproxy(d: dict) -> MappingProxyType:
+    return MappingProxyType(d)
+
+
+def _reduce_mappingproxy(m):
+    # The type itself cannot be pickled by name ('mappingproxy' is not in builtins).
+    return (_mappingproxy, (dict(m),))
+
+
+def pack_scenario(scenario) -> bytes:
+    """Pickle a Scenario (its mapping proxies as dicts)."""
+    buf = io.BytesIO()
+    p = pickle.Pickler(buf, protocol=pickle.HIGHEST_PROTOCOL)
+    p.dispatch_table = copyreg.dispatch_table.copy()
+    p.dispatch_table[MappingProxyType] = _reduce_mappingproxy
+    p.dump(scenario)
+    return buf.getvalue()
+
+
+def unpack_scenario(data: bytes):
+    return pickle.loads(data)
+
+
+@dataclass(frozen=True)
+class ConvexSpec:
+    """Everything a convex chunk needs.
+
+    Attributes
+    ----------
+    scenario : bytes
+        :func:`pack_scenario` of the scenario (with its nominal ``s0``).
+    method, solver : str, str or None
+    seed : int
+    factor : ndarray (6, 6)
+        L of the dispersion.
+    s0 : ndarray (6,)
+        Nominal initial state s̄0.
+    col_burn : ndarray (m,)
+    n_burns : int
+    keep_comps : bool
+    """
+
+    scenario: bytes
+    method: str
+    solver: str | None
+    seed: int
+    factor: np.ndarray
+    s0: np.ndarray
+    col_burn: np.ndarray
+    n_burns: int
+    keep_comps: bool = False
+
+    @property
+    def key(self) -> tuple:
+        return (hashlib.sha1(self.scenario).hexdigest(), self.method, self.solver)
+
+
+_local = threading.local()
+
+
+def model_for(spec: ConvexSpec):
+    """This thread's compiled model for ``spec`` (built on first use)."""
+    cache = getattr(_local, "models", None)
+    if cache is None:
+        cache = _local.models = {}
+    key = spec.key
+    if key not in cache:
+        from ..convex import build_model
+
+        cache.clear()  # one model per thread is enough; a new sweep replaces it
+        cache[key] = build_model(unpack_scenario(spec.scenario), spec.method)
+    return cache[key]
+
+
+def _has_strategy(model) -> bool:
+    import inspect
+
+    return "strategy" in inspect.signature(model.resolve).parameters
+
+
+def run_convex_chunk(spec: ConvexSpec, lo: int, hi: int) -> ChunkResult:
+    """Re-solve samples ``lo … hi−1``; solver failures become failed samples with their status."""
+    from ..convex import AccuracyWarning
+
+    model = model_for(spec)
+    X = spec.s0 + sample_range(spec.seed, lo, hi) @ spec.factor.T
+    m = model.system.shape[1]
+    compsT = np.full((m, hi - lo), np.nan)
+    res = ChunkResult(lo, hi)
+    # warm_start=False: with it cvxpy reuses the previous solve's back-end data,
+    # and a sample's Δv then depends (at ~1e-9) on which samples this worker
+    # solved before — results would change with the chunking.  It costs nothing here.
+    opts = {"solver_options": {"warm_start": False}}
+    if spec.solver:
+        opts["solver"] = spec.solver
+    if _has_strategy(model):
+        # The active-set re-solve starts from the previous sample's active burns:
+        # history-dependent too.  The full DPP re-solve is a function of s0 alone.
+        opts["strategy"] = "full"
+    for i, x in enumerate(X):
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", AccuracyWarning)
+                plan = model.resolve(s0=x, **opts)
+            if any(issubclass(w.category, AccuracyWarning) for w in caught):
+                res.n_inaccurate += 1
+            compsT[:, i] = plan.dv
+        except SolverError as exc:
+            res.n_failed += 1
+            if len(res.failures) < MAX_FAILURES:
+                res.failures.append((lo + i, f"{type(exc).__name__}: {exc}", exc.status))
+        except RpoplanError as exc:
+            res.n_failed += 1
+            if len(res.failures) < MAX_FAILURES:
+                res.failures.append((lo + i, f"{type(exc).__name__}: {exc}", None))
+    with np.errstate(over="ignore", invalid="ignore"):
+        res.values = magnitudes(compsT, spec.col_burn, spec.n_burns)
+    if spec.keep_comps:
+        res.comps = compsT.T.copy()
+    return res

@@ -1,0 +1,327 @@
+"""Gaussian initial-state dispersions and the ``[dispersion]`` scenario table.
+
+A dispersion is ``s0 ~ N(s̄0, C)`` about the scenario's initial state s̄0,
+with C given either as per-axis standard deviations (``sigma``, C = diag σ²)
+or as a full 6 × 6 covariance, in the scenario's length unit and length unit
+per second (state order x, y, z, ẋ, ẏ, ż).
+
+Samples are drawn as ``s0 = s̄0 + L z`` with ``z ~ N(0, I₆)`` and ``L Lᵀ = C``.
+Sample ``i`` is row ``i mod BLOCK`` of block ``k = i // BLOCK``, and block k is
+drawn by ``Generator(PCG64(SeedSequence(seed, spawn_key=(k,))))`` — the k-th
+child of ``SeedSequence(seed).spawn`` — so any sample can be regenerated
+without the ones before it, and a sweep split into any chunks, over any number
+of processes or Dask workers, sees bit-identical samples.
+
+This module imports numpy only (it is called while a scenario is parsed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .._errors import ScenarioError, suggest
+
+__all__ = ["BLOCK", "DEFAULT_SEED", "Dispersion", "block_normals", "parse_dispersion", "sample_range"]
+
+#: Samples per random-number block.  Part of the reproducibility contract:
+#: changing it changes every sample drawn for a given seed.
+BLOCK = 16384
+
+#: Seed used when neither the scenario nor the caller gives one.
+DEFAULT_SEED = 0
+
+_KEYS = ("sigma", "covariance", "seed", "samples")
+_STATE = ("x", "y", "z", "xdot", "ydot", "zdot")
+
+# Relative tolerances: the covariance is symmetric if max|C − Cᵀ| ≤ _SYM_TOL·max|C|,
+# and positive semidefinite if the smallest eigenvalue of its correlation matrix
+# D^-½ C D^-½ is ≥ −_PSD_TOL.  The correlation matrix is used because C mixes
+# units (ft², ft²/s²): its raw eigenvalues span many decades, those of the
+# correlation matrix lie in [0, 6].
+_SYM_TOL = 1e-12
+_PSD_TOL = 1e-10
+
+
+def _units(length_unit: str | None) -> str:
+    u = length_unit or "length unit"
+    return f"{u} and {u}/s"
+
+
+@dataclass(frozen=True)
+class Dispersion:
+    """A Gaussian dispersion of the initial state, ``s0 ~ N(s̄0, C)``.
+
+    Build it with :meth:`from_sigma` or :meth:`from_covariance` (or from a
+    scenario's ``[dispersion]`` table, :func:`parse_dispersion`); both check
+    their input.
+
+    Attributes
+    ----------
+    covariance : ndarray, shape (6, 6)
+        C, symmetric positive semidefinite (scenario length unit, per second).
+    factor : ndarray, shape (6, 6)
+        L with ``L Lᵀ = C``: ``diag(σ)`` for a diagonal C, the Cholesky factor
+        of a positive-definite one, ``V √Λ`` from the eigen-decomposition of a
+        singular one.
+    seed : int or None
+        Root of the sample blocks' SeedSequence; None means :data:`DEFAULT_SEED`.
+    samples : int or None
+        Default sample count of a sweep.
+    """
+
+    covariance: np.ndarray
+    factor: np.ndarray
+    seed: int | None = None
+    samples: int | None = None
+
+    # ------------------------------------------------------------ constructors
+    @classmethod
+    def from_sigma(cls, sigma, *, seed: int | None = None, samples: int | None = None,
+                   field: str = "dispersion.sigma", length_unit: str | None = None) -> Dispersion:
+        """Independent axes with standard deviations ``sigma`` (6 numbers, ≥ 0)."""
+        s = _vector6(sigma, field, length_unit)
+        for i, v in enumerate(s):
+            if v < 0:
+                raise ScenarioError(
+                    f"sigma[{i}] ({_STATE[i]}) is negative ({float(v)!r}); standard deviations must be ≥ 0"
+                    f" ({_units(length_unit)})",
+                    field=f"{field}[{i}]",
+                )
+        with np.errstate(over="ignore"):
+            var = s * s
+        if not np.all(np.isfinite(var)):
+            i = int(np.nonzero(~np.isfinite(var))[0][0])
+            raise ScenarioError(f"sigma[{i}] = {float(s[i])!r} is too large: its variance overflows", field=f"{field}[{i}]")
+        C = np.diag(var)
+        L = np.diag(s)
+        return cls._make(C, L, seed, samples, field)
+
+    @classmethod
+    def from_covariance(cls, covariance, *, seed: int | None = None, samples: int | None = None,
+                        field: str = "dispersion.covariance", length_unit: str | None = None) -> Dispersion:
+        """A full 6 × 6 covariance, symmetric positive semidefinite."""
+        C = _matrix6(covariance, field, length_unit)
+        scale = float(np.abs(C).max())
+        asym = float(np.abs(C - C.T).max())
+        if asym > _SYM_TOL * max(scale, 1e-300):
+            i, j = np.unravel_index(int(np.argmax(np.abs(C - C.T))), C.shape)
+            raise ScenarioError(
+                f"covariance must be symmetric (max |C − Cᵀ| = {asym:.3g} at [{i}][{j}] vs [{j}][{i}]:"
+                f" {float(C[i, j])!r} ≠ {float(C[j, i])!r}); make C[i][j] equal C[j][i]",
+                field=field,
+            )
+        C = 0.5 * (C + C.T)
+        d = np.diag(C).copy()
+        for i, v in enumerate(d):
+            if v < 0:
+                raise ScenarioError(
+                    f"covariance[{i}][{i}] (variance of {_STATE[i]}) is negative ({float(v)!r}); variances must be ≥ 0",
+                    field=f"{field}[{i}][{i}]",
+                )
+        lam_min = float(np.linalg.eigvalsh(C)[0])
+        # Scale-free test on the correlation matrix (see _PSD_TOL).  A zero
+        # variance with a non-zero covariance in its row is never PSD.
+        pos = d > 0
+        if np.any(np.abs(C[~pos]) > 0):
+            i = int(np.nonzero(~pos)[0][0])
+            raise ScenarioError(
+                f"covariance is not positive semidefinite: the variance of {_STATE[i]} is 0 but its row has"
+                f" non-zero covariances (smallest eigenvalue {lam_min:.6g}); zero the row or give a variance",
+                field=field,
+            )
+        ds = np.sqrt(d[pos])
+        R = C[np.ix_(pos, pos)] / np.outer(ds, ds)
+        r_min = float(np.linalg.eigvalsh(R)[0]) if R.size else 0.0
+        if r_min < -_PSD_TOL:
+            raise ScenarioError(
+                f"covariance is not positive semidefinite: smallest eigenvalue {lam_min:.6g}"
+                f" (correlation matrix: {r_min:.3g}); a covariance has no negative eigenvalues:"
+                " check the off-diagonal terms (|C_ij| ≤ √(C_ii C_jj))",
+                field=field,
+            )
+        if np.count_nonzero(C - np.diag(d)) == 0:
+            L = np.diag(np.sqrt(d))
+        else:
+            L = _factor(C)
+        return cls._make(C, L, seed, samples, field)
+
+    @classmethod
+    def _make(cls, C, L, seed, samples, field) -> Dispersion:
+        base = field.rsplit(".", 1)[0] if "." in field else "dispersion"
+        seed = _check_seed(seed, f"{base}.seed")
+        samples = _check_samples(samples, f"{base}.samples")
+        C = np.array(C, dtype=float)
+        L = np.array(L, dtype=float)
+        C.setflags(write=False)
+        L.setflags(write=False)
+        return cls(covariance=C, factor=L, seed=seed, samples=samples)
+
+    def with_options(self, *, seed: int | None = None, samples: int | None = None) -> Dispersion:
+        """A copy with the seed and/or sample count replaced (None keeps the current one)."""
+        return replace(
+            self,
+            seed=self.seed if seed is None else _check_seed(seed, "seed"),
+            samples=self.samples if samples is None else _check_samples(samples, "samples"),
+        )
+
+    # ------------------------------------------------------------ properties
+    @property
+    def sigma(self) -> np.ndarray:
+        """Per-axis standard deviations √diag(C)."""
+        return np.sqrt(np.diag(self.covariance))
+
+    @property
+    def effective_seed(self) -> int:
+        return DEFAULT_SEED if self.seed is None else self.seed
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: sigma, covariance, seed, samples."""
+        return {
+            "sigma": [float(v) for v in self.sigma],
+            "covariance": [[float(v) for v in row] for row in self.covariance],
+            "seed": self.effective_seed,
+            "samples": self.samples,
+        }
+
+    # ------------------------------------------------------------ sampling
+    def standard_normals(self, lo: int, hi: int) -> np.ndarray:
+        """The z of samples ``lo … hi−1``, shape (hi − lo, 6) (see the module docstring)."""
+        return sample_range(self.effective_seed, lo, hi)
+
+    def sample(self, s0, lo: int, hi: int) -> np.ndarray:
+        """Initial states ``s̄0 + L z`` of samples ``lo … hi−1``, shape (hi − lo, 6)."""
+        z = self.standard_normals(lo, hi)
+        return np.asarray(s0, dtype=float) + z @ self.factor.T
+
+
+def sample_range(seed: int, lo: int, hi: int) -> np.ndarray:
+    """Standard normals of samples ``lo … hi−1`` of the stream of ``seed``, shape (hi − lo, 6).
+
+    Block k (samples ``k·BLOCK … (k+1)·BLOCK − 1``) is always drawn whole, as
+    ``standard_normal((BLOCK, 6))`` from its own generator, and then sliced, so
+    a sample's value does not depend on the range it was asked for with.
+    """
+    if hi <= lo:
+        return np.empty((0, 6))
+    out = np.empty((hi - lo, 6))
+    z = np.empty((BLOCK, 6))
+    for k in range(lo // BLOCK, (hi - 1) // BLOCK + 1):
+        b0 = k * BLOCK
+        block_normals(seed, k, z)
+        a, b = max(lo, b0), min(hi, b0 + BLOCK)
+        out[a - lo : b - lo] = z[a - b0 : b - b0]
+    return out
+
+
+def block_normals(seed: int, k: int, out: np.ndarray | None = None) -> np.ndarray:
+    """The whole block k of standard normals, shape (BLOCK, 6), into ``out`` if given."""
+    g = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(k,))))
+    if out is None:
+        return g.standard_normal((BLOCK, 6))
+    return g.standard_normal(out=out)
+
+
+def _factor(C: np.ndarray) -> np.ndarray:
+    """L with L Lᵀ = C: Cholesky when C is positive definite, else V √Λ₊."""
+    try:
+        return np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:
+        lam, V = np.linalg.eigh(C)
+        return V * np.sqrt(np.clip(lam, 0.0, None))
+
+
+def _num(v: Any, field: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise ScenarioError(f"expected a number, got {v!r} ({type(v).__name__})", field=field)
+    x = float(v)
+    if not math.isfinite(x):
+        raise ScenarioError(f"must be finite, got {x!r}", field=field)
+    return x
+
+
+def _vector6(v: Any, field: str, length_unit: str | None) -> np.ndarray:
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if not isinstance(v, (list, tuple)) or len(v) != 6:
+        raise ScenarioError(
+            f"expected 6 standard deviations [x, y, z, xdot, ydot, zdot] ({_units(length_unit)}), got {v!r}",
+            field=field,
+        )
+    return np.array([_num(x, f"{field}[{i}]") for i, x in enumerate(v)])
+
+
+def _matrix6(v: Any, field: str, length_unit: str | None) -> np.ndarray:
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    ok = isinstance(v, (list, tuple)) and len(v) == 6 and all(isinstance(r, (list, tuple)) and len(r) == 6 for r in v)
+    if not ok:
+        raise ScenarioError(
+            f"expected a 6 × 6 array (6 rows of 6 numbers, state order x, y, z, xdot, ydot, zdot;"
+            f" {_units(length_unit)}), got {v!r}",
+            field=field,
+        )
+    return np.array([[_num(x, f"{field}[{i}][{j}]") for j, x in enumerate(r)] for i, r in enumerate(v)])
+
+
+def _check_seed(seed: Any, field: str) -> int | None:
+    if seed is None:
+        return None
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ScenarioError(f"must be an integer ≥ 0, got {seed!r} ({type(seed).__name__})", field=field)
+    return int(seed)
+
+
+def _check_samples(n: Any, field: str) -> int | None:
+    if n is None:
+        return None
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise ScenarioError(f"must be a whole number ≥ 1, got {n!r} ({type(n).__name__})", field=field)
+    if n <= 0:
+        raise ScenarioError(f"must be ≥ 1, got {n}; ask for at least one sample", field=field)
+    return int(n)
+
+
+def parse_dispersion(raw: Mapping[str, Any], *, length_unit: str, field: str = "dispersion") -> Dispersion:
+    """Parse the ``[dispersion]`` scenario table.
+
+    ::
+
+        [dispersion]
+        sigma = [1000.0, 1000.0, 1000.0, 1.0, 1.0, 1.0]   # or covariance = [[...6×6...]]
+        seed = 42          # optional, default 0
+        samples = 10000    # optional default for `rpoplan sweep`
+
+    ``sigma`` (standard deviations) or ``covariance`` — exactly one — in the
+    scenario's length unit and length unit per second.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown key, both or neither of sigma/covariance, a negative sigma, a
+        non-symmetric or non-positive-semidefinite covariance, a bad seed or
+        sample count; the message names the field and the fix.
+    """
+    if not isinstance(raw, Mapping):
+        raise ScenarioError(f"expected a table, got {raw!r} ({type(raw).__name__})", field=field)
+    for k in raw:
+        if k not in _KEYS:
+            raise ScenarioError(
+                f"unknown key {k!r}{suggest(k, _KEYS)}; valid keys: {', '.join(_KEYS)}", field=f"{field}.{k}"
+            )
+    present = [k for k in ("sigma", "covariance") if k in raw]
+    if len(present) != 1:
+        got = ", ".join(present) if present else "none"
+        raise ScenarioError(
+            f"give exactly one of sigma (6 standard deviations) or covariance (6 × 6) (got {got})", field=field
+        )
+    seed, samples = raw.get("seed"), raw.get("samples")
+    if present[0] == "sigma":
+        return Dispersion.from_sigma(raw["sigma"], seed=seed, samples=samples, field=f"{field}.sigma",
+                                     length_unit=length_unit)
+    return Dispersion.from_covariance(raw["covariance"], seed=seed, samples=samples, field=f"{field}.covariance",
+                                      length_unit=length_unit)
