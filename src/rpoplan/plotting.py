@@ -306,3 +306,46 @@ def plot_comparison(report, path=None):
     if path is not None:
         save_figure(fig, path)
     return fig
+
+
+def plot_sweep(result, path=None, *, bins: int = 60, show_percentiles: bool = True):
+    """Histograms of a dispersion sweep: total Δv and each burn's ‖Δv‖, with mean, p95 and p99.
+
+    Parameters
+    ----------
+    result : rpoplan.sweep.SweepResult
+    path : str or os.PathLike, optional
+    bins : int
+        Bins per panel.
+    """
+    import math
+
+    if path is not None:
+        _check_path(path)
+    plt = _pyplot()
+    names = ["total", *result.burn_names]
+    ncols = min(3, len(names))
+    nrows = math.ceil(len(names) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.2 * ncols, 3.2 * nrows), squeeze=False, layout="constrained")
+    unit = f"{result.length_unit}/s"
+    for ax, name in zip(axes.flat, names):
+        edges, counts = result.histogram_of(name, bins)
+        ax.stairs(counts, edges, fill=True, alpha=0.6, label=f"{result.n_ok} samples")
+        st = result.stats[name]
+        if show_percentiles and st.count:
+            ax.axvline(st.mean, color="k", lw=1.2, label=f"mean {st.mean:.3g}")
+            ax.axvline(st.p95, color="tab:orange", ls="--", lw=1.0, label=f"p95 {st.p95:.3g}")
+            ax.axvline(st.p99, color="tab:red", ls=":", lw=1.2, label=f"p99 {st.p99:.3g}")
+        label = "total Δv  Σ‖Δv_k‖" if name == "total" else f"‖Δv‖ of {name}"
+        ax.set_xlabel(f"{label} [{unit}]")
+        ax.set_ylabel("samples per bin [–]")
+        ax.legend(fontsize=7, loc="upper right")
+    for ax in list(axes.flat)[len(names):]:
+        ax.set_visible(False)
+    title = f"{result.scenario_name} — {result.method}, {result.n_done} samples, seed {result.seed}"
+    if result.interrupted:
+        title += f" (interrupted: {result.n_done} of {result.n_requested})"
+    fig.suptitle(title, fontsize=9)
+    if path is not None:
+        save_figure(fig, path)
+    return fig

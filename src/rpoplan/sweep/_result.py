@@ -158,8 +158,38 @@ class SweepResult:
             "saved": self.saved,
         }
 
+    def histogram_of(self, name: str, bins: int = 60) -> tuple[np.ndarray, np.ndarray]:
+        """(edges, counts) of ``name`` (a burn or ``"total"``) for drawing.
+
+        From the kept samples when they fit (exact percentiles), otherwise the
+        fixed-bin sketch rebinned to about ``bins`` bins (under/overflow dropped).
+        """
+        names = [*self.burn_names, "total"]
+        return _column_hist(self, names.index(name), bins)
+
     def plot(self, path=None, **kwargs):
-        """Histograms of the total and per-burn Δv (see :func:`rpoplan.sweep._plot.plot_sweep`)."""
-        from ._plot import plot_sweep
+        """Histograms of the total and per-burn Δv (see :func:`rpoplan.plotting.plot_sweep`)."""
+        from ..plotting import plot_sweep
 
         return plot_sweep(self, path, **kwargs)
+
+
+def _column_hist(result, j: int, bins: int):
+    """(edges, counts) of column j: from the kept samples, or the sketch rebinned to ~``bins`` bins."""
+    if result.values is not None:
+        v = result.values[j]
+        if v.size == 0:
+            return np.array([0.0, 1.0]), np.zeros(1)
+        counts, edges = np.histogram(v, bins=bins)
+        return edges, counts
+    lo, width, counts = result.histogram
+    c = counts[j][1:-1]  # drop under/overflow (their samples are outside the drawn range)
+    nz = np.nonzero(c)[0]
+    if nz.size == 0:
+        return np.array([0.0, 1.0]), np.zeros(1)
+    a, b = nz[0], nz[-1] + 1
+    step = max(1, math.ceil((b - a) / bins))
+    b = a + math.ceil((b - a) / step) * step
+    c = np.pad(c, (0, max(0, b - c.size)))[a:b].reshape(-1, step).sum(axis=1)
+    edges = lo[j] + width[j] * (a + step * np.arange(c.size + 1))
+    return edges, c
