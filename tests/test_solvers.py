@@ -22,6 +22,7 @@ import pytest
 import rpoplan
 from rpoplan import SolverError, SolverNotFound
 from rpoplan.cli import main
+from rpoplan.solvers._registry import INSTALL_HINTS
 from rpoplan.solvers import (
     Backend,
     BackendResult,
@@ -114,7 +115,8 @@ def test_every_bundled_problem_is_covered():
 @pytest.mark.parametrize("key,cid", _params())
 def test_backend_agrees_with_reference(key, cid):
     if key not in INSTALLED:
-        pytest.skip(f"{key} not installed (pip install 'rpoplan[solvers]')")
+        name = key.split(":")[1].lower()
+        pytest.skip(f"{key} not installed ({INSTALL_HINTS.get(name, 'pip install rpoplan[solvers]')})")
     f = _formulation(cid)
     assert f.problem_class == CASES[cid][2]
     cmp_ = cross_validate(f, backends=[key])

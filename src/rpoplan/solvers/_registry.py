@@ -71,6 +71,9 @@ INSTALL_HINTS = {
     "highs": "pip install highspy",
     "glpk": "pip install cvxopt (cvxpy's GLPK comes with it)",
     "scipy": "pip install scipy",
+    "qoco": "pip install qoco",
+    "mosek": "commercial: pip install mosek and a licence (not in rpoplan[solvers])",
+    "gurobi": "commercial: pip install gurobipy and a licence (not in rpoplan[solvers])",
 }
 
 
