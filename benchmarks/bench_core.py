@@ -48,10 +48,14 @@ def main() -> None:
     # preallocated output.  Here OpenBLAS's timing of that product is bimodal
     # (it may or may not thread it over both cores), so baseline and rpoplan are
     # measured in alternating rounds and the median ratio is reported with its range.
+    # After a threaded call OpenBLAS's workers spin for a while and take the
+    # cores from whatever runs next, so each block is preceded by a pause.
     GT_c = np.ascontiguousarray(gains.G.T)
     ratios, tb, tg = [], [], []
     for _ in range(7):
+        time.sleep(0.5)
         b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out), 3), best_of(lambda: np.matmul(X, GT_c, out=out), 3))
+        time.sleep(0.5)
         g = best_of(lambda: gains.solve(X, out=out), 3)
         tb.append(b)
         tg.append(g)
