@@ -159,9 +159,9 @@ def make_plan(system: LinearSystem, dv, method: str, **extra) -> Plan:
     sc = system.scenario
     dv = np.asarray(dv, dtype=float).reshape(-1)
     vecs = system.dv_vectors(dv)
+    mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
     burns = tuple(
-        BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=float(np.linalg.norm(vecs[k])))
-        for k, b in enumerate(sc.burns)
+        BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k]) for k, b in enumerate(sc.burns)
     )
     results = []
     if sc.constraints:
@@ -175,6 +175,6 @@ def make_plan(system: LinearSystem, dv, method: str, **extra) -> Plan:
             elif c.key == "elevation":
                 res = (res + math.pi / 2) % math.pi - math.pi / 2
             results.append(ConstraintResult(label=c.label, target=c.target, achieved=float(ach), residual=float(res)))
-    for arr in [dv] + [b.dv for b in burns]:
-        arr.setflags(write=False)
+    dv.setflags(write=False)
+    vecs.setflags(write=False)  # the burns' dv are rows of it
     return Plan(scenario=sc, system=system, method=method, dv=dv, burns=burns, constraints=tuple(results), **extra)
