@@ -353,13 +353,7 @@ def phi_rl_inv_vbar(omega: float, dt) -> np.ndarray:
     al = ch_coefficients(2.0, 0.0, w * dt)
     a2, a3 = al[..., 2] / w**2, al[..., 3] / w**3
     g = dt + 4 * w**2 * a3
-    det = a2 * a2 - a3 * g
-    out = np.empty(dt.shape + (2, 2))
-    out[..., 0, 0] = -g / det
-    out[..., 0, 1] = a2 / det
-    out[..., 1, 0] = -a2 / det
-    out[..., 1, 1] = a3 / det
-    return out
+    return _inverse_top_right(a2, a3, g)
 
 
 def stm_rbar(omega: float, dt) -> np.ndarray:
@@ -400,8 +394,13 @@ def phi_rl_inv_rbar(omega: float, dt) -> np.ndarray:
     al = ch_coefficients(3.0, 1.0, w * dt)
     a1, a2, a3 = al[..., 1] / w, al[..., 2] / w**2, al[..., 3] / w**3
     g = a1 + 10 * w**2 * a3
+    return _inverse_top_right(a2, a3, g)
+
+
+def _inverse_top_right(a2, a3, g) -> np.ndarray:
+    """Inverse of Φ_rλ = [[α₃, −α₂], [α₂, −g]] (eqs. 67 and 74, with g their bottom-right entry)."""
     det = a2 * a2 - a3 * g
-    out = np.empty(dt.shape + (2, 2))
+    out = np.empty(np.shape(det) + (2, 2))
     out[..., 0, 0] = -g / det
     out[..., 0, 1] = a2 / det
     out[..., 1, 0] = -a2 / det

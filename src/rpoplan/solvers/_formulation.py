@@ -43,7 +43,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .._errors import ScenarioError, suggest
-from .._scenario import ACCEL_KEYS, ANGLE_KEYS, AXES, Scenario, load_scenario
+from .._scenario import ACCEL_KEYS, AXES, Scenario, load_scenario
 
 __all__ = ["Formulation", "Reference", "CvxpyProblem", "QPData", "formulate", "METHODS", "KINDS", "default_method"]
 
