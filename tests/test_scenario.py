@@ -169,3 +169,11 @@ def test_non_square_and_uncontrollable_are_typed(numex):
     numex["burn"][0]["components"] = ["y"]  # NC.y cannot fix the in-plane phasing alone
     with pytest.raises(UncontrollableError):
         solve_exact(Scenario.from_dict(numex))
+
+
+def test_bundled_scenarios_load_by_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # away from ./problems: found through the package's own copy
+    sc = load_scenario("dannemiller-numerical-example")
+    assert sc.name == "NC-NH-NSR-TPI-TPF numerical example" and sc.source.endswith(".toml")
+    with pytest.raises(ScenarioError, match="did you mean 'dannemiller-numerical-example.toml'"):
+        load_scenario("dannemiler-numerical-example.toml")

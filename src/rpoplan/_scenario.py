@@ -259,12 +259,25 @@ def _replace(obj, **changes):
     return dataclasses.replace(obj, **changes)
 
 
+def bundled_problems_dir() -> Path | None:
+    """The bundled problems/ folder: ./problems, the source checkout's, or the installed copy."""
+    import sys
+
+    here = Path(__file__).resolve()
+    for cand in (Path.cwd() / "problems", here.parents[2] / "problems", Path(sys.prefix) / "share" / "rpoplan" / "problems"):
+        if cand.is_dir():
+            return cand
+    return None
+
+
 def load_scenario(path) -> Scenario:
     """Read and validate a TOML scenario file.
 
     Parameters
     ----------
     path : str or os.PathLike
+        A file, or the bare name of a bundled scenario (with or without
+        ``.toml``; ``rpoplan problems`` lists them).
 
     Raises
     ------
@@ -274,11 +287,24 @@ def load_scenario(path) -> Scenario:
     """
     p = Path(path)
     src = str(path)
+    if not p.exists() and len(p.parts) == 1:
+        # A bare name may be one of the bundled scenarios (`rpoplan problems` lists them).
+        bundled = bundled_problems_dir()
+        for cand in (p.name, p.name + ".toml"):
+            if bundled is not None and (bundled / cand).is_file():
+                p, src = bundled / cand, str(bundled / cand)
+                break
     try:
         with p.open("rb") as fh:
             data = tomllib.load(fh)
     except FileNotFoundError:
-        raise ScenarioError("no such file; give the path of a .toml scenario", source=src) from None
+        bundled = bundled_problems_dir()
+        names = [q.name for q in bundled.glob("*.toml")] if bundled is not None else []
+        raise ScenarioError(
+            f"no such file{suggest(p.name, names)}; give the path of a .toml scenario or the name of a bundled one"
+            " (rpoplan problems lists them)",
+            source=src,
+        ) from None
     except IsADirectoryError:
         raise ScenarioError("is a directory; give the path of a .toml scenario", source=src) from None
     except tomllib.TOMLDecodeError as exc:

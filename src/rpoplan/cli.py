@@ -31,16 +31,6 @@ _EPILOG_SOLVE = """examples:
 _METHODS = ("exact", "cvxpy", "min-fuel", "min-fuel-l1", "min-energy")
 
 
-def _problems_dir() -> Path | None:
-    """The bundled problems/ folder: ./problems, the source checkout's, or the installed copy."""
-    here = Path(__file__).resolve()
-    cands = (Path.cwd() / "problems", here.parents[2] / "problems", Path(sys.prefix) / "share" / "rpoplan" / "problems")
-    for cand in cands:
-        if cand.is_dir():
-            return cand
-    return None
-
-
 def _fmt(v: float, width: int = 11, prec: int = 4) -> str:
     return f"{v:{width}.{prec}f}"
 
@@ -133,7 +123,9 @@ def _note(args, msg: str) -> None:
 def _cmd_problems(args) -> int:
     import tomllib
 
-    d = _problems_dir()
+    from ._scenario import bundled_problems_dir
+
+    d = bundled_problems_dir()
     if d is None:
         print("rpoplan: no bundled problems/ folder found", file=sys.stderr)
         return 2
