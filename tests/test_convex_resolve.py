@@ -194,12 +194,20 @@ def test_grid_cap_energy_objective_and_other_solvers_take_the_full_path(scenario
     assert ext.resolve(s0=scenario.s0).info["resolve"]["strategy"] == "full"
 
 
-def test_no_previous_solution_and_few_burns_take_the_full_path(scenario):
+def test_no_previous_solution_takes_the_full_path(scenario):
     plan = build_model(scenario, "min-fuel").resolve(s0=scenario.s0)
     assert plan.info["resolve"] == {"strategy": "full", "reason": "no previous solution"}
-    over = _fresh_model(rpoplan.load_scenario(OVER))  # five named burns: nothing to leave out
-    plan = over.resolve(s0=over.system.scenario.s0)
-    assert plan.info["resolve"]["strategy"] == "full" and "not smaller" in plan.info["resolve"]["reason"]
+
+
+def test_few_burns_are_solved_directly_and_match_the_full_solve():
+    # Five named burns, nothing to leave out: one direct Clarabel call on the prebuilt data.
+    over = _fresh_model(rpoplan.load_scenario(OVER))
+    s0 = np.asarray(over.system.scenario.s0) + [3000.0, -200.0, 500.0, 0.5, 0.1, -0.2]
+    plan = over.resolve(s0=s0)
+    assert plan.info["resolve"]["strategy"] == "direct" and plan.info["resolve"]["rounds"] == 1
+    full = over.resolve(s0=s0, strategy="full")
+    assert plan.objective == pytest.approx(full.objective, rel=1e-7)
+    assert plan.max_residual <= 1e-6 * 1e4  # ft-scale rows met as tightly as the full path
 
 
 def test_unknown_strategy_is_a_scenario_error(scenario):

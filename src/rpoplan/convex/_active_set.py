@@ -284,7 +284,9 @@ class ActiveSet:
         ReducedSolution, or (None, reason) when the full problem should be solved instead.
         """
         inS = self.initial_set(np.asarray(active, dtype=bool))
-        if inS.sum() > MAX_SHARE * self.K:
+        # Every burn in the set (no grid to leave out): one direct Clarabel call on
+        # the prebuilt data, which skips cvxpy's per-solve round trip.
+        if not inS.all() and inS.sum() > MAX_SHARE * self.K:
             return None, "the active set is not smaller than the problem"
         t_solve = 0.0
         iters = 0
@@ -314,7 +316,7 @@ class ActiveSet:
                     F = self.v_ref * float(np.abs(y_s).sum())
                 D = -float(r @ nu) / max(1.0, qmax)
                 info = {
-                    "strategy": "active-set",
+                    "strategy": "direct" if burns.size == self.K else "active-set",
                     "burns": int(burns.size),
                     "columns": int(red.cols.size),
                     "rounds": rnd,

@@ -334,7 +334,9 @@ class ConvexModel:
             step = float(np.linalg.norm(y - y_solver) / max(np.linalg.norm(y), 1e-300))
         else:  # zero outside cols; short vectors also keep multithreaded BLAS-1 calls out of the way
             step = float(np.linalg.norm(ys - y_solver[cols]) / max(np.linalg.norm(ys), 1e-300))
-        self.y.value = y  # so problem.objective.value and user expressions see the polished point
+        # So problem.objective.value and user expressions see the polished point (y has
+        # the variable's shape by construction; save_value skips the validation).
+        self.y.save_value(np.asarray(y, dtype=float))
         dv = y * self.v_ref
         info: dict[str, Any] = {
             "objective_kind": CONVEX_METHODS[self.method],
@@ -456,8 +458,10 @@ class ConvexModel:
         if sc is not self.system.scenario:
             s_new = np.array([c.value for c in sc.constraints], dtype=float)
             self.system = dataclasses.replace(self.system, scenario=sc, s_c=s_new)
-        self.s0.value = np.asarray(sc.s0, dtype=float)
-        self.s_c.value = np.asarray(self.system.s_c, dtype=float)
+        # Shapes and finiteness were checked above (with_initial_state, _scenario_with_targets):
+        # save_value skips cvxpy's per-assignment validation, a third of a small re-solve.
+        self.s0.save_value(np.array(sc.s0, dtype=float))
+        self.s_c.save_value(np.array(self.system.s_c, dtype=float))
         reason = "requested" if strategy == "full" else self._active_set_blocker(solve_options)
         if reason is None:
             plan, reason = self._resolve_active_set(**solve_options)
