@@ -5,11 +5,13 @@ initial state as a cvxpy Parameter; :meth:`ConvexModel.resolve` then changes
 only that parameter and calls the back-end, without recompiling.  Each worker
 process (or Dask worker thread) builds its model once and keeps it in a
 thread-local cache keyed by the scenario's bytes, method and solver.
-Every re-solve is cold (``warm_start=False``) and takes the full DPP path
+Every re-solve is a function of its initial state alone, not of the samples
+solved before it on the same worker, so local, multi-process and Dask sweeps
+agree bit for bit: without a burn-time grid (min-fuel, ℓ1, Clarabel) it is the
+direct Clarabel path of :meth:`ConvexModel.resolve`, whose burn set is every
+burn; otherwise the cold (``warm_start=False``) full DPP path
 (``strategy="full"``, not the active-set path that starts from the previous
-solution), so a sample's result depends on its initial state only, not on
-the samples solved before it on the same worker: local, multi-process and
-Dask sweeps agree bit for bit.
+solution).
 
 Scenarios hold ``MappingProxyType`` fields, which the standard pickle refuses;
 :func:`pack_scenario` pickles them as dicts that unpickling wraps again (:func:`_mappingproxy`),
@@ -29,7 +31,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .._errors import RpoplanError, SolverError
+from .._errors import RpoplanError, ScenarioError, SolverError
 from ._dispersion import sample_range
 from ._exact_sweep import MAX_FAILURES, ChunkResult, magnitudes
 
@@ -106,8 +108,26 @@ def model_for(spec: ConvexSpec):
         from ..convex import build_model
 
         cache.clear()  # one model per thread is enough; a new sweep replaces it
-        cache[key] = build_model(unpack_scenario(spec.scenario), spec.method)
+        model = build_model(unpack_scenario(spec.scenario), spec.method)
+        if _direct_ok(model, spec):
+            model.solve()  # the direct re-solve needs one solution to start from (its content does not matter)
+        cache[key] = model
     return cache[key]
+
+
+def _direct_ok(model, spec: ConvexSpec) -> bool:
+    """Whether re-solves can take the direct Clarabel path, a function of s0 alone.
+
+    Without a burn-time grid the active-set path's set is every burn whatever
+    the previous sample was, so it is one direct Clarabel call on prebuilt data
+    (about 3× faster than cvxpy's round trip) and still history-free.
+    """
+    return (
+        getattr(model, "grid", None) is None
+        and not getattr(model, "families", ())
+        and (spec.solver is None or spec.solver.upper() == "CLARABEL")
+        and model.method in ("min-fuel", "min-fuel-l1")
+    )
 
 
 def _has_strategy(model) -> bool:
@@ -131,15 +151,26 @@ def run_convex_chunk(spec: ConvexSpec, lo: int, hi: int) -> ChunkResult:
     opts = {"solver_options": {"warm_start": False}}
     if spec.solver:
         opts["solver"] = spec.solver
-    if _has_strategy(model):
-        # The active-set re-solve starts from the previous sample's active burns:
-        # history-dependent too.  The full DPP re-solve is a function of s0 alone.
+    cold_full = dict(opts, strategy="full") if _has_strategy(model) else opts
+    direct = _direct_ok(model, spec)
+    if direct:
+        opts = {"strategy": "active-set"}  # every burn in the set: the direct path (see _direct_ok)
+    elif _has_strategy(model):
+        # On a grid the active-set re-solve starts from the previous sample's active
+        # burns: history-dependent.  The full DPP re-solve is a function of s0 alone.
         opts["strategy"] = "full"
     for i, x in enumerate(X):
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always", AccuracyWarning)
-                plan = model.resolve(s0=x, **opts)
+                try:
+                    plan = model.resolve(s0=x, **opts)
+                except ScenarioError:
+                    # The direct path declined this s0 (e.g. Clarabel "AlmostSolved" at its
+                    # tight tolerance): the cold full re-solve, again a function of s0 alone.
+                    if not direct:
+                        raise
+                    plan = model.resolve(s0=x, **cold_full)
             if any(issubclass(w.category, AccuracyWarning) for w in caught):
                 res.n_inaccurate += 1
             compsT[:, i] = plan.dv
