@@ -66,7 +66,11 @@ def bench_matmul(rows, n: int) -> None:
     GT_c = np.ascontiguousarray(gains.G.T)
     tb, tg, ratios = [], [], []
     for _ in range(7):
+        # OpenBLAS's workers spin after a threaded call and would take the cores
+        # from the next block: pause before each (as benchmarks/bench_core.py does).
+        time.sleep(0.5)
         b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out)), best_of(lambda: np.matmul(X, GT_c, out=out)))
+        time.sleep(0.5)
         g = best_of(lambda: gains.solve(X, out=out))
         tb.append(b), tg.append(g), ratios.append(g / b)
     rows.append((f"exact batch targeting `ExactGains.solve`, {n:.0e} states", f"{np.median(tg) * 1e3:.1f} ms",
@@ -109,14 +113,13 @@ def bench_convex_resolve(rows, rounds: int = 41) -> None:
     model.solve()
     bare = build_model(sc, "min-fuel")
     bare.solve()
-    opts = {"solver_options": {"warm_start": False}}
-    import inspect
-
-    if "strategy" in inspect.signature(model.resolve).parameters:
-        opts["strategy"] = "full"
+    # As swept (rpoplan.sweep._convex_sweep): no grid, so the direct Clarabel path;
+    # and the cold full DPP path that sweeps on a grid take.
+    opts = {"strategy": "active-set"}
+    full_opts = {"solver_options": {"warm_start": False}, "strategy": "full"}
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    t = {k: [] for k in ("fresh", "resolve", "bare", "direct")}
+    t = {k: [] for k in ("fresh", "resolve", "full", "bare", "direct")}
     for i, x in enumerate(X):
         scx = sc.with_initial_state(x)
         t0 = time.perf_counter()
@@ -126,6 +129,9 @@ def bench_convex_resolve(rows, rounds: int = 41) -> None:
         again = model.resolve(s0=x, **opts)
         t["resolve"].append(time.perf_counter() - t0)
         assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
+        t0 = time.perf_counter()
+        model.resolve(s0=x, **full_opts)
+        t["full"].append(time.perf_counter() - t0)
         bare.s0.value = x
         t0 = time.perf_counter()
         with warnings.catch_warnings():
@@ -145,12 +151,15 @@ def bench_convex_resolve(rows, rounds: int = 41) -> None:
             for v in t.values():
                 v.clear()
     med = {k: statistics.median(v) for k, v in t.items()}
-    rows.append(("convex re-solve as swept (`resolve`, full DPP, cold), over-actuated min-fuel",
+    rows.append(("convex re-solve as swept (`resolve`, direct Clarabel path), over-actuated min-fuel",
                  f"{med['resolve'] * 1e3:.2f} ms", f"fresh build-and-solve `solve_convex` {med['fresh'] * 1e3:.2f} ms",
                  f"{med['fresh'] / med['resolve']:.1f}× faster", "≥ 10× faster"))
     rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.2f} ms",
                  f"direct `clarabel.DefaultSolver` on the same conic data {med['direct'] * 1e3:.2f} ms",
                  f"{med['resolve'] / med['direct']:.1f}×", "≤ 2×"))
+    rows.append(("convex re-solve, cold full DPP path (sweeps on a burn-time grid)", f"{med['full'] * 1e3:.2f} ms",
+                 f"fresh build-and-solve {med['fresh'] * 1e3:.2f} ms; direct Clarabel {med['direct'] * 1e3:.2f} ms",
+                 f"{med['fresh'] / med['full']:.1f}× faster; {med['full'] / med['direct']:.1f}× direct", "—"))
     rows.append(("cvxpy bare `problem.solve` with the new s0 (no rpoplan checks)", f"{med['bare'] * 1e3:.2f} ms",
                  f"direct Clarabel {med['direct'] * 1e3:.2f} ms", f"{med['bare'] / med['direct']:.1f}×", "—"))
 
