@@ -339,3 +339,30 @@ def test_import_rpoplan_and_parsing_grid_files_stay_free_of_cvxpy():
         capture_output=True, text=True, check=True,
     )
     assert out.stdout.strip() == "False"
+
+
+# ------------------------------------------------------------- inequalities checked on the plan
+BOUNDED_FILE = Path(__file__).resolve().parents[1] / "problems" / "dannemiller-overactuated-bounded.toml"
+
+
+def test_inequalities_are_checked_on_the_propagated_plan():
+    # Clarabel meets every cap, bound and path constraint to its tolerance, in scenario units.
+    import math
+
+    plan = solve_convex(rpoplan.load_scenario(BOUNDED_FILE), "min-fuel")
+    viol = plan.info["inequality_violation"]
+    assert any(k.endswith("(cone)") for k in viol) and "max_dv" in viol
+    path = plan.scenario.extensions["path"]
+    cone = next(p for p in path if p.kind == "cone")
+    r = plan.trajectory(times=[cone.time]).states[0, :3]
+    off_axis = math.degrees(math.acos(float(cone.axis @ r) / float(np.linalg.norm(r))))
+    assert off_axis <= math.degrees(cone.half_angle) + 1e-3  # independent of the check's own formula
+    for label, v in viol.items():
+        assert v <= 1e-2, (label, v)  # ft or ft/s
+
+
+@pytest.mark.skipif("SCS" not in installed_solvers(), reason="SCS not installed")
+def test_a_back_end_point_outside_the_cone_is_an_error_not_a_plan():
+    # SCS at its default tolerances returns "optimal" for a point 24 ft outside the approach cone.
+    with pytest.raises(SolverError, match=r"SCS returned 'optimal' but its plan breaks path .*cone"):
+        solve_convex(rpoplan.load_scenario(BOUNDED_FILE), "min-fuel", solver="SCS")

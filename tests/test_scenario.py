@@ -177,3 +177,34 @@ def test_bundled_scenarios_load_by_name(tmp_path, monkeypatch):
     assert sc.name == "NC-NH-NSR-TPI-TPF numerical example" and sc.source.endswith(".toml")
     with pytest.raises(ScenarioError, match="did you mean 'dannemiller-numerical-example.toml'"):
         load_scenario("dannemiler-numerical-example.toml")
+
+
+@pytest.mark.parametrize(
+    "path, value, expect",
+    [
+        (("length_unit",), ["ft"], "unknown length unit"),
+        (("target", "body"), [1], "unknown body"),
+        (("target", "period"), 1e300, "no usable circular orbit"),
+        (("target", "period"), 1e-300, "no usable circular orbit"),
+    ],
+)
+def test_absurd_values_are_scenario_errors(numex, path, value, expect):
+    d = numex
+    for k in path[:-1]:
+        d = d[k]
+    d[path[-1]] = value
+    assert expect in _err(numex)
+
+
+@pytest.mark.parametrize("target", [{"mean_motion": 1e300}, {"altitude": 1e300}])
+def test_absurd_orbits_are_scenario_errors(numex, target):
+    numex["target"] = target
+    with pytest.raises(ScenarioError, match="target"):
+        Scenario.from_dict(numex)
+
+
+def test_unreadable_files_are_scenario_errors(tmp_path):
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b'name = "\xff\xfe"\n')
+    with pytest.raises(ScenarioError, match="not UTF-8"):
+        load_scenario(bad)

@@ -309,6 +309,11 @@ def load_scenario(path) -> Scenario:
         raise ScenarioError("is a directory; give the path of a .toml scenario", source=src) from None
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"not valid TOML: {exc}", source=src) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"not UTF-8 text ({exc.reason} at byte {exc.start}); save the file as UTF-8",
+                            source=src) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot read the file: {exc.strerror or exc}", source=src) from None
     return Scenario.from_dict(data, source=src)
 
 
@@ -317,7 +322,7 @@ def _parse_target(raw: Any, unit: str) -> Target:
     t = _table(raw, "target")
     _check_keys(t, ("period", "mean_motion", "altitude", "body"), "target")
     body = t.get("body", "earth")
-    if body not in BODIES:
+    if not isinstance(body, str) or body not in BODIES:
         raise ScenarioError(
             f"unknown body {body!r}{suggest(str(body), BODIES)}; known: {', '.join(BODIES)}",
             field="target.body",
@@ -336,8 +341,22 @@ def _parse_target(raw: Any, unit: str) -> Target:
             raise ScenarioError(
                 f"altitude must be > 0 {unit} (above the body's surface), got {v}", field="target.altitude"
             )
-        omega = mean_motion_from_radius(r_body + to_metres(v, unit), mu)
-    radius = radius_from_mean_motion(omega, mu)
+        try:
+            omega = mean_motion_from_radius(r_body + to_metres(v, unit), mu)
+        except OverflowError:
+            omega = 0.0  # rejected below
+        if not omega > 0.0:
+            raise ScenarioError(f"altitude {v!r} {unit} is too large to give an orbit", field="target.altitude")
+    try:
+        radius = radius_from_mean_motion(omega, mu)
+    except (OverflowError, ZeroDivisionError, ValueError):
+        radius = 0.0  # an absurd ω (e.g. period 1e-300 s): reported as inside the body below
+    if not math.isfinite(omega) or not radius > 0.0 or omega == 0.0:
+        raise ScenarioError(
+            f"{which} = {v!r} gives no usable circular orbit (mean motion {omega!r} rad/s);"
+            " give a period of at least ~85 min for the Earth",
+            field=f"target.{which}",
+        )
     if radius <= r_body:
         raise ScenarioError(
             f"this orbit (radius {radius / 1000:.1f} km) lies inside the body (radius {r_body / 1000:.1f} km);"
@@ -515,7 +534,7 @@ def _build(data: Mapping[str, Any], source: str | None) -> Scenario:
     _check_keys(d, _TOP_KEYS + tuple(EXTENSION_TABLES), "", required=("name", "target"))
     name = _string(d["name"], "name")
     unit = d.get("length_unit", "m")
-    if unit not in LENGTH_UNITS:
+    if not isinstance(unit, str) or unit not in LENGTH_UNITS:
         raise ScenarioError(
             f"unknown length unit {unit!r}{suggest(str(unit), LENGTH_UNITS)}; use one of {', '.join(LENGTH_UNITS)}",
             field="length_unit",

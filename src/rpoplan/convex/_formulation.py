@@ -41,6 +41,7 @@ from .._errors import InfeasibleError, ScenarioError, SolverError, Uncontrollabl
 from .._plan import Plan, make_plan
 from .._scenario import ANGLE_KEYS, Scenario, load_scenario
 from ._active_set import ActiveSet, sparse_plan
+from ._checks import check_inequalities
 from ._grid import expand_grid, grid_burn_mask, grid_of
 from ._path import position_maps
 from ._primer import PrimerHistory, lawden_basis, lawden_check
@@ -375,7 +376,10 @@ class ConvexModel:
         system = self.system
         if reduced is None:
             objective = float(self.problem.objective.value)
-            return make_plan(system, dv, self.method, objective=objective, solver=name, status=status, info=info)
+            plan = make_plan(system, dv, self.method, objective=objective, solver=name, status=status, info=info)
+            if self.families:  # caps, bounds, path: checked on the plan itself, in scenario units
+                plan.info["inequality_violation"] = check_inequalities(plan, self.path, solver=name, status=status)
+            return plan
         # The fuel J(v_ref y) evaluated directly (the cvxpy expression would
         # walk all m columns); equal to problem.objective.value at this y.
         objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
