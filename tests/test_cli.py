@@ -61,15 +61,30 @@ def test_problems_lists_bundled_files(capsys):
     assert "dannemiller-numerical-example.toml" in capsys.readouterr().out
 
 
-def test_exact_path_does_not_import_cvxpy():
+def test_exact_path_imports_numpy_only():
+    # Every bundled scenario, loaded and (where square) solved exactly: reading its
+    # extension tables ([grid], [[path]], [glideslope], [dispersion]) stays light too.
     code = (
-        "import sys\n"
+        "import sys, pathlib\n"
         "from rpoplan.cli import main\n"
-        f"assert main(['solve', {NUMEX!r}, '--quiet']) == 0\n"
-        "heavy = [m for m in ('cvxpy', 'matplotlib', 'clarabel', 'osqp') if m in sys.modules]\n"
+        f"for p in sorted(pathlib.Path({str(PROBLEMS)!r}).glob('*.toml')):\n"
+        "    main(['solve', str(p), '--quiet'])\n"
+        "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'cvxpy', 'scipy', 'matplotlib', 'clarabel',"
+        " 'osqp', 'qpsolvers', 'dask'})\n"
         "assert not heavy, heavy\n"
     )
-    subprocess.run([sys.executable, "-c", code], check=True)
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+
+
+def test_errors_after_loading_name_the_file(capsys):
+    assert main(["solve", str(PROBLEMS / "glideslope-vbar-shuttle.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "glideslope-vbar-shuttle.toml" in err and "rpoplan glideslope" in err
+
+
+def test_solver_without_a_convex_method_is_an_error(capsys):
+    assert main(["solve", NUMEX, "--solver", "ECOS"]) == 2
+    assert "--method min-fuel" in capsys.readouterr().err
 
 
 def test_module_entry_point_and_version():

@@ -91,6 +91,11 @@ def controllability(system: LinearSystem, max_condition: float = DEFAULT_MAX_CON
 
 def _check_square(system: LinearSystem, max_condition: float) -> Controllability:
     n, m = system.shape
+    if n == 0 and "glideslope" in system.scenario.extensions:
+        raise ScenarioError(
+            "this is a glideslope scenario (no burns or constraints to target): run 'rpoplan glideslope' on it",
+            field="constraint",
+        )
     if n == 0:
         raise ScenarioError("the scenario has no constraints; add [[constraint]] tables", field="constraint")
     if m == 0:

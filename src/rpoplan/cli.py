@@ -82,6 +82,14 @@ def _cmd_solve(args) -> int:
     from . import _scenario
 
     check_outputs(args)
+    if args.solver and args.method == "exact":
+        from ._errors import ScenarioError
+
+        raise ScenarioError(
+            f"--solver {args.solver} has no effect with the exact method; add --method min-fuel (or cvxpy,"
+            " min-fuel-l1, min-energy) to choose a convex back-end",
+            field="--solver",
+        )
     sc = _scenario.load_scenario(args.problem)
     if args.method == "exact":
         from ._exact import solve_exact
@@ -208,7 +216,11 @@ def main(argv=None) -> int:
     try:
         return int(runner(args) or 0)
     except RpoplanError as exc:
-        print(f"rpoplan: error: {exc}", file=sys.stderr)
+        msg = str(exc)
+        problem = getattr(args, "problem", None)
+        if problem and str(problem) not in msg and not (getattr(exc, "source", None)):
+            msg = f"{problem}: {msg}"  # errors found after loading name the file too
+        print(f"rpoplan: error: {msg}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # e.g. `rpoplan solve ... --json | head`
         sys.stderr.close()

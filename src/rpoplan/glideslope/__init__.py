@@ -16,26 +16,77 @@ OSQP) or cvxpy; :func:`compare_laws` gives both laws' Δv and ∫uᵀu.  Lengths
 are metres, times seconds, angles radians; see docs/glideslope.md.
 """
 
-from ._compare import Comparison, LawBudget, compare_laws, optimal_budget, rpop_budget, rpop_impulsive_budget
-from ._geometry import accel_to_lvlh, from_lvlh, radial_unit, required_transversal_accel, to_lvlh, transversal_unit
-from ._optimal import (
-    CayleyHamilton,
-    OptimalLaw,
-    OptimalSolution,
-    ch_coefficients,
-    eigenvalues,
-    optimal_solution,
-    phi_rl_inv_rbar,
-    phi_rl_inv_vbar,
-    state_costate_matrix,
-    stm,
-    stm_expm,
-    stm_rbar,
-    stm_vbar,
-)
-from ._qp import QP_SOLVERS, QPResult, build_qp, solve_qp
-from ._rpop import RpopReference, rpop_impulse, rpop_reference, rpop_transfer_time
-from ._scenario import GlideslopeProblem, parse_glideslope
+import importlib
+from typing import TYPE_CHECKING
+
+# Name → private module; loaded on first access (PEP 562) so that reading a
+# scenario's [glideslope] table (``._scenario``) imports neither scipy nor the QP.
+_EXPORTS = {
+    "Comparison": "._compare",
+    "LawBudget": "._compare",
+    "compare_laws": "._compare",
+    "optimal_budget": "._compare",
+    "rpop_budget": "._compare",
+    "rpop_impulsive_budget": "._compare",
+    "accel_to_lvlh": "._geometry",
+    "from_lvlh": "._geometry",
+    "radial_unit": "._geometry",
+    "required_transversal_accel": "._geometry",
+    "to_lvlh": "._geometry",
+    "transversal_unit": "._geometry",
+    "CayleyHamilton": "._optimal",
+    "OptimalLaw": "._optimal",
+    "OptimalSolution": "._optimal",
+    "ch_coefficients": "._optimal",
+    "eigenvalues": "._optimal",
+    "optimal_solution": "._optimal",
+    "phi_rl_inv_rbar": "._optimal",
+    "phi_rl_inv_vbar": "._optimal",
+    "state_costate_matrix": "._optimal",
+    "stm": "._optimal",
+    "stm_expm": "._optimal",
+    "stm_rbar": "._optimal",
+    "stm_vbar": "._optimal",
+    "QP_SOLVERS": "._qp",
+    "QPResult": "._qp",
+    "build_qp": "._qp",
+    "solve_qp": "._qp",
+    "RpopReference": "._rpop",
+    "rpop_impulse": "._rpop",
+    "rpop_reference": "._rpop",
+    "rpop_transfer_time": "._rpop",
+    "GlideslopeProblem": "._scenario",
+    "parse_glideslope": "._scenario",
+}
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ._compare import Comparison, LawBudget, compare_laws, optimal_budget, rpop_budget, rpop_impulsive_budget
+    from ._geometry import accel_to_lvlh, from_lvlh, radial_unit, required_transversal_accel, to_lvlh, transversal_unit
+    from ._optimal import (
+        CayleyHamilton,
+        OptimalLaw,
+        OptimalSolution,
+        ch_coefficients,
+        eigenvalues,
+        optimal_solution,
+        phi_rl_inv_rbar,
+        phi_rl_inv_vbar,
+        state_costate_matrix,
+        stm,
+        stm_expm,
+        stm_rbar,
+        stm_vbar,
+    )
+    from ._qp import QP_SOLVERS, QPResult, build_qp, solve_qp
+    from ._rpop import RpopReference, rpop_impulse, rpop_reference, rpop_transfer_time
+    from ._scenario import GlideslopeProblem, parse_glideslope
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    raise AttributeError(f"module 'rpoplan.glideslope' has no attribute {name!r}")
+
 
 __all__ = [
     "GlideslopeProblem",

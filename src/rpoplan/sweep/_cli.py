@@ -48,7 +48,8 @@ def configure(parser) -> None:
     parser.add_argument("--chunk-size", type=int, metavar="N", help="samples per chunk (memory/granularity only)")
     parser.add_argument("--save", metavar="FILE", help="write every sample to FILE.npz or FILE.parquet")
     parser.add_argument("--plot", metavar="FILE", help="save histograms of the total and per-burn Δv (png, pdf, svg)")
-    parser.add_argument("--failures", type=int, default=10, metavar="N", help="failed samples to list (default 10)")
+    parser.add_argument("--failures", type=_non_negative, default=10, metavar="N",
+                        help="failed samples to list (default 10, 0 for none)")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
     parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
 
@@ -63,6 +64,18 @@ def _load_covariance(path: str):
     except (OSError, ValueError) as exc:
         raise ScenarioError(f"cannot read a 6×6 covariance from {path!r}: {exc}", field="--covariance") from None
     return C
+
+
+def _non_negative(text: str) -> int:
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {n}")
+    return n
 
 
 def print_result(res, out=None, n_failures: int = 10) -> None:
