@@ -18,10 +18,27 @@ __all__ = ["solve_exact", "controllability", "ExactGains", "precompute_gains", "
 DEFAULT_MAX_CONDITION = 1e10
 
 # Rows per block in ExactGains.solve: 4096 × 7 doubles ≈ 230 kB stays in L2;
-# larger blocks were measured 3× slower here (benchmarks/bench_core.py).
+# larger blocks were measured 3× slower here while BLAS threads each call
+# (benchmarks/bench_core.py); with BLAS held to one thread 16384 is best.
 _CHUNK = 4096
+_CHUNK_THREADED = 16384
 # Threads pay off only above this many rows each.
 _ROWS_PER_THREAD = 100_000
+
+
+_POOL = None
+
+
+def _workers():
+    """The batch thread pool and BLAS thread controller, made on first use and kept."""
+    global _POOL
+    if _POOL is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        from threadpoolctl import ThreadpoolController
+
+        _POOL = (ThreadPoolExecutor(_cpu_count(), thread_name_prefix="rpoplan-gains"), ThreadpoolController())
+    return _POOL
 
 
 def _cpu_count() -> int:
@@ -186,26 +203,30 @@ class ExactGains:
         res = np.empty((n, self.d.size)) if out is None else out
         workers = min(_cpu_count(), n // _ROWS_PER_THREAD)
         if workers <= 1:
-            self._solve_range(X, res, 0, n)
+            self._solve_range(X, res, 0, n, _CHUNK)
             return res
-        # The blocks are below OpenBLAS's own threading threshold, so they are
-        # spread over threads here (matmul releases the GIL).
-        from concurrent.futures import ThreadPoolExecutor
-
+        # The rows are spread over one thread per core (matmul releases the GIL),
+        # each with BLAS held to one thread: two levels of threads on the same
+        # cores thrash, and with BLAS single-threaded 4× larger blocks pay off
+        # (1.3× a bare matmul instead of 1.6×, benchmarks/bench_core.py).
+        pool, blas = _workers()
         edges = np.linspace(0, n, workers + 1).astype(int)
-        with ThreadPoolExecutor(workers) as pool:
-            jobs = [pool.submit(self._solve_range, X, res, edges[k], edges[k + 1]) for k in range(workers)]
+        with blas.limit(limits=1, user_api="blas"):
+            jobs = [
+                pool.submit(self._solve_range, X, res, edges[k], edges[k + 1], _CHUNK_THREADED)
+                for k in range(workers)
+            ]
             for job in jobs:
                 job.result()
         return res
 
-    def _solve_range(self, X: np.ndarray, res: np.ndarray, lo: int, hi: int) -> None:
+    def _solve_range(self, X: np.ndarray, res: np.ndarray, lo: int, hi: int, chunk: int) -> None:
         # dv = [s0, 1] · [Gᵀ; dᵀ], block by block through a small buffer that
         # stays in cache: the offset d costs no extra pass over the output.
         Ga = self._augmented
-        buf = np.ones((min(_CHUNK, hi - lo), 7))
-        for i in range(lo, hi, _CHUNK):
-            k = min(_CHUNK, hi - i)
+        buf = np.ones((min(chunk, hi - lo), 7))
+        for i in range(lo, hi, chunk):
+            k = min(chunk, hi - i)
             buf[:k, :6] = X[i : i + k]
             np.matmul(buf[:k], Ga, out=res[i : i + k])
 
