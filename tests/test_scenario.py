@@ -208,3 +208,18 @@ def test_unreadable_files_are_scenario_errors(tmp_path):
     bad.write_bytes(b'name = "\xff\xfe"\n')
     with pytest.raises(ScenarioError, match="not UTF-8"):
         load_scenario(bad)
+
+
+def test_scenarios_pickle(tmp_path):
+    # For process pools (sweeps, user scripts): read-only mappings survive a round trip.
+    import pickle
+
+    for p in PROBLEMS.glob("*.toml"):
+        sc = load_scenario(p)
+        back = pickle.loads(pickle.dumps(sc))
+        assert back.name == sc.name and back.burns == sc.burns
+        assert list(back.extensions) == list(sc.extensions)
+        assert (back.s0 == sc.s0).all() and back.constraints[0].label == sc.constraints[0].label if sc.constraints else True
+        for b in back.burns:
+            with pytest.raises(TypeError):
+                b.bounds[0] = (0.0, 1.0)  # still read-only

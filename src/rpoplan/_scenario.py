@@ -60,6 +60,27 @@ _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", 
 
 
 # --------------------------------------------------------------------------- objects
+
+
+def _unfreeze(v):
+    return dict(v) if isinstance(v, MappingProxyType) else v
+
+
+def _rebuild(cls, state: dict):
+    """Unpickle a scenario object: its read-only mappings were pickled as dicts."""
+    return cls(**{k: MappingProxyType(v) if k in _FROZEN_MAPPINGS else v for k, v in state.items()})
+
+
+_FROZEN_MAPPINGS = ("bounds", "extensions")
+
+
+class _Picklable:
+    """Pickle support: ``MappingProxyType`` (read-only dict) fields go as dicts."""
+
+    def __reduce__(self):
+        state = {f.name: _unfreeze(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        return (_rebuild, (type(self), state))
+
 @dataclass(frozen=True)
 class Target:
     """The target's circular orbit.
@@ -85,7 +106,7 @@ class Target:
 
 
 @dataclass(frozen=True)
-class Burn:
+class Burn(_Picklable):
     """An impulsive burn with selected Δv components.
 
     Attributes
@@ -179,7 +200,7 @@ def elevation_of(state) -> float:
 
 
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(_Picklable):
     """A validated rendezvous scenario.
 
     Build it with :func:`load_scenario` or :meth:`from_dict`.
