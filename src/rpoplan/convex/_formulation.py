@@ -57,8 +57,9 @@ CONVEX_METHODS = {"cvxpy": "energy", "min-fuel": "l2", "min-fuel-l1": "l1", "min
 #: ‖B_i‖‖dv‖ + |rhs_i|, see :meth:`ConvexModel.relative_residual`).
 DEFAULT_TOL = 1e-6
 
-#: Clarabel settings of the reduced (active-set) problems, before the user's
-#: solver_options.  Gap and feasibility 1e-10 instead of the default 1e-8: the
+#: Clarabel settings of the reduced (active-set) problems on a burn-time grid,
+#: before the user's solver_options (without a grid, the direct path keeps
+#: Clarabel's defaults, as a full solve does).  Gap and feasibility 1e-10 instead of the default 1e-8: the
 #: certificate reads the dual to 1e-7, and along the objective's flat
 #: directions (a burn shared by adjacent grid times) the primal is fixed only
 #: to ~√gap; a tight gap costs ~2 iterations on a problem of a few dozen burns.
@@ -504,8 +505,9 @@ class ConvexModel:
         def make_settings():
             st = clarabel.DefaultSettings()
             st.verbose = bool(verbose)
-            for k, v in REDUCED_SETTINGS.items():
-                setattr(st, k, v)
+            if self.grid is not None:  # flat directions between neighbouring grid times (see REDUCED_SETTINGS)
+                for k, v in REDUCED_SETTINGS.items():
+                    setattr(st, k, v)
             for k, v in opts.items():
                 setattr(st, k, v)
             return st
