@@ -83,9 +83,12 @@ def test_guidance_interval_longer_than_the_horizon_is_an_error(scenarios):
 
 
 def test_progress_bar_and_coarser_guidance(scenarios, capsys):
-    res = simulate_glideslope(scenarios["vbar"], law="optimal", interval=10.0, progress=True)
-    err = capsys.readouterr().err
-    assert "100%" in err and "glideslope optimal" in err
+    # A callable receives (simulated seconds done, total); a bar (True) draws only on a terminal.
+    calls = []
+    res = simulate_glideslope(scenarios["vbar"], law="optimal", interval=10.0, progress=lambda d, n: calls.append((d, n)))
+    assert calls and calls[-1] == (3000, 3000) and all(a[0] <= b[0] for a, b in zip(calls, calls[1:]))
+    simulate_glideslope(scenarios["vbar"], law="optimal", interval=100.0, progress=True)
+    assert capsys.readouterr().err == ""  # not a terminal here
     assert len(res.times) == 301
     # Zero-order hold over 10 s instead of 1 s changes the optimal Δv by well under 1 %.
     assert res.total_dv == pytest.approx(0.2235, rel=0.01)

@@ -48,14 +48,24 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
-def _progress(args):
-    if args.quiet or not sys.stderr.isatty():
-        return None
+class _Bar:
+    """A progress bar over the back-ends, made on the first call (when their number is known)."""
 
-    def show(i: int, n: int, key: str) -> None:
-        print(f"\r\033[K[{i + 1}/{n}] {key} …", end="", file=sys.stderr, flush=True)
+    def __init__(self, enabled: bool):
+        self.enabled, self.bar = enabled, None
 
-    return show
+    def __call__(self, i: int, n: int, key: str) -> None:
+        if self.bar is None:
+            from .._progress import make_progress
+
+            self.n = n
+            self.bar = make_progress(self.enabled, n, "compare", unit="back-end")
+        self.bar.update(i)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.update(self.n)
+            self.bar.close()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -66,10 +76,11 @@ def run(args: argparse.Namespace) -> int:
 
     _main_cli.check_outputs(args)
     sc = load_scenario(args.problem)
-    show = _progress(args)
-    report = cross_validate(sc, args.method, steps=args.steps, backends=args.solver, progress=show)
-    if show is not None:
-        print("\r\033[K", end="", file=sys.stderr, flush=True)
+    bar = _Bar(not args.quiet)
+    try:
+        report = cross_validate(sc, args.method, steps=args.steps, backends=args.solver, progress=bar)
+    finally:
+        bar.close()
     if args.json:
         print(json.dumps(report.to_dict(), indent=2, allow_nan=False))
     elif not args.quiet:

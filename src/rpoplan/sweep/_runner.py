@@ -26,7 +26,7 @@ from ._exact_sweep import (
     magnitudes,
     run_exact_chunk,
 )
-from ._progress import make_progress
+from .._progress import make_progress
 from ._result import DvStats, Failure, SweepResult
 from ._stats import (
     EXACT_PERCENTILE_LIMIT,

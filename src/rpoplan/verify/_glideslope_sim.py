@@ -33,7 +33,6 @@ approach (eqs. 5–6), all in SI.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -41,6 +40,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .._errors import ConvergenceError, ScenarioError
+from .._progress import make_progress
 from ._frames import CircularOrbit, _lvc_to_relative, _relative_to_lvc
 from ._truth import TruthModel
 
@@ -140,27 +140,6 @@ class SimulationResult:
             "unit": {"total_dv": "m/s", "integrated_u2": "m^2/s^3", "duration": "s",
                      "final_range": "m", "final_range_rate": "m/s"},
         }
-
-
-class _Progress:
-    """A one-line text progress bar on stderr."""
-
-    def __init__(self, total: float, enabled: bool, label: str):
-        self.total, self.enabled, self.label = total, enabled, label
-        self.last = -1
-
-    def update(self, done: float) -> None:
-        if not self.enabled:
-            return
-        pct = int(100 * min(done / self.total, 1.0))
-        if pct != self.last:
-            self.last = pct
-            bar = "#" * (pct // 4)
-            print(f"\r{self.label} [{bar:<25}] {pct:3d}%", end="", file=sys.stderr, flush=True)
-
-    def close(self) -> None:
-        if self.enabled:
-            print(file=sys.stderr, flush=True)
 
 
 def _problem_and_orbit(scenario):
@@ -277,7 +256,7 @@ def simulate_glideslope(
     times, states, controls = [0.0], [s.copy()], []
     dv_sum = u2_sum = 0.0
     t = 0.0
-    bar = _Progress(T, progress, f"glideslope {law}")
+    bar = make_progress(progress, int(math.ceil(T)), f"glideslope {law}", unit="simulated second")
     n_rhs = 0
     end_tol = 1e-9 * max(T, 1.0)
     while T - t > end_tol:
@@ -325,7 +304,7 @@ def simulate_glideslope(
         controls.append(u)
         times.append(t)
         states.append(_relative_to_lvc(orbit, t, y, "rectilinear"))
-        bar.update(t)
+        bar.update(int(t))
         if law == "rpop" and step < dt:
             break
     bar.close()

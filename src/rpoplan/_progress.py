@@ -1,4 +1,8 @@
-"""Progress reporting: tqdm when installed, else one rewritten stderr line; silent when not a TTY."""
+"""Progress bars for long runs (sweeps, closed-loop simulations, solver comparisons).
+
+tqdm when installed (a dependency of rpoplan), else one rewritten stderr line;
+silent when stderr is not a terminal.
+"""
 
 from __future__ import annotations
 
@@ -28,8 +32,10 @@ class _Callback:
 
 
 class _Tqdm:
-    def __init__(self, tqdm, total: int, desc: str):
-        self.bar = tqdm(total=total, desc=desc, unit="sample", unit_scale=True, file=sys.stderr, dynamic_ncols=True)
+    def __init__(self, tqdm, total: int, desc: str, unit: str):
+        # k/M prefixes only for large counts (10.0/10.0 back-ends reads badly).
+        self.bar = tqdm(total=total, desc=desc, unit=unit, unit_scale=total >= 10_000, file=sys.stderr,
+                        dynamic_ncols=True)
         self.done = 0
 
     def update(self, done: int) -> None:
@@ -43,8 +49,8 @@ class _Tqdm:
 class _Line:
     """``desc: 41% 410000/1000000 samples, 2.1e+06 samples/s`` rewritten in place, at most 10 times a second."""
 
-    def __init__(self, total: int, desc: str):
-        self.total, self.desc = total, desc
+    def __init__(self, total: int, desc: str, unit: str):
+        self.total, self.desc, self.unit = total, desc, unit
         self.t0 = self.last = time.perf_counter()
 
     def update(self, done: int) -> None:
@@ -54,7 +60,7 @@ class _Line:
         self.last = now
         rate = done / max(now - self.t0, 1e-9)
         pct = 100.0 * done / self.total if self.total else 100.0
-        sys.stderr.write(f"\r{self.desc}: {pct:3.0f}% {done}/{self.total} samples, {rate:.3g} samples/s")
+        sys.stderr.write(f"\r{self.desc}: {pct:3.0f}% {done}/{self.total} {self.unit}s, {rate:.3g} {self.unit}s/s")
         sys.stderr.flush()
 
     def close(self) -> None:
@@ -62,7 +68,7 @@ class _Line:
         sys.stderr.flush()
 
 
-def make_progress(progress, total: int, desc: str = "sweep"):
+def make_progress(progress, total: int, desc: str = "sweep", unit: str = "sample"):
     """A progress reporter with ``update(done)`` and ``close()``.
 
     Parameters
@@ -70,8 +76,10 @@ def make_progress(progress, total: int, desc: str = "sweep"):
     progress : bool or callable
         False/None: none.  True: a bar on stderr if stderr is a terminal
         (tqdm if installed, else a plain line).  A callable is called as
-        ``progress(done, total)`` after every chunk; it may raise
-        KeyboardInterrupt to stop the sweep.
+        ``progress(done, total)`` after every step; it may raise
+        KeyboardInterrupt to stop the run.
+    total : int
+        Steps in all (samples, simulated seconds, back-ends).
     """
     if callable(progress):
         return _Callback(progress, total)
@@ -83,5 +91,5 @@ def make_progress(progress, total: int, desc: str = "sweep"):
     try:
         from tqdm import tqdm
     except ImportError:
-        return _Line(total, desc)
-    return _Tqdm(tqdm, total, desc)
+        return _Line(total, desc, unit)
+    return _Tqdm(tqdm, total, desc, unit)
