@@ -53,10 +53,10 @@ def main() -> None:
     GT_c = np.ascontiguousarray(gains.G.T)
     ratios, tb, tg = [], [], []
     for _ in range(7):
-        time.sleep(0.5)
-        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out), 3), best_of(lambda: np.matmul(X, GT_c, out=out), 3))
-        time.sleep(0.5)
-        g = best_of(lambda: gains.solve(X, out=out), 3)
+        time.sleep(0.2)
+        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out), 5), best_of(lambda: np.matmul(X, GT_c, out=out), 5))
+        time.sleep(0.2)
+        g = best_of(lambda: gains.solve(X, out=out), 5)
         tb.append(b)
         tg.append(g)
         ratios.append(g / b)

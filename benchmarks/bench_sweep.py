@@ -68,10 +68,10 @@ def bench_matmul(rows, n: int) -> None:
     for _ in range(7):
         # OpenBLAS's workers spin after a threaded call and would take the cores
         # from the next block: pause before each (as benchmarks/bench_core.py does).
-        time.sleep(0.5)
-        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out)), best_of(lambda: np.matmul(X, GT_c, out=out)))
-        time.sleep(0.5)
-        g = best_of(lambda: gains.solve(X, out=out))
+        time.sleep(0.2)
+        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out), 5), best_of(lambda: np.matmul(X, GT_c, out=out), 5))
+        time.sleep(0.2)
+        g = best_of(lambda: gains.solve(X, out=out), 5)
         tb.append(b), tg.append(g), ratios.append(g / b)
     rows.append((f"exact batch targeting `ExactGains.solve`, {n:.0e} states", f"{np.median(tg) * 1e3:.1f} ms",
                  f"bare numpy matmul (n×6)@(6×10) {np.median(tb) * 1e3:.1f} ms (range {min(tb) * 1e3:.1f}–{max(tb) * 1e3:.1f})",

@@ -19,9 +19,9 @@ DEFAULT_MAX_CONDITION = 1e10
 
 # Rows per block in ExactGains.solve: 4096 × 7 doubles ≈ 230 kB stays in L2;
 # larger blocks were measured 3× slower here while BLAS threads each call
-# (benchmarks/bench_core.py); with BLAS held to one thread 16384 is best.
+# (benchmarks/bench_core.py); with BLAS held to one thread 16384–32768 is best.
 _CHUNK = 4096
-_CHUNK_THREADED = 16384
+_CHUNK_THREADED = 32768
 # Threads pay off only above this many rows each.
 _ROWS_PER_THREAD = 100_000
 
@@ -208,7 +208,7 @@ class ExactGains:
         # The rows are spread over one thread per core (matmul releases the GIL),
         # each with BLAS held to one thread: two levels of threads on the same
         # cores thrash, and with BLAS single-threaded 4× larger blocks pay off
-        # (1.3× a bare matmul instead of 1.6×, benchmarks/bench_core.py).
+        # (1.4× a bare matmul instead of 1.6–1.9×, benchmarks/bench_core.py).
         pool, blas = _workers()
         edges = np.linspace(0, n, workers + 1).astype(int)
         with blas.limit(limits=1, user_api="blas"):
