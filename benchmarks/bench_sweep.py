@@ -6,8 +6,8 @@
   cores), median and range;
 * exact sweep throughput (samples/s), exact percentiles and histogram sketch,
   including a 10⁸-sample sweep;
-* convex re-solve as the sweep does it (``ConvexModel.resolve``, full DPP path,
-  cold) vs a fresh cvxpy build-and-solve (goal ≥ 10× faster) and vs a direct
+* convex re-solve as the sweep does it (``ConvexModel.resolve``: the direct
+  Clarabel path without a grid; the cold full DPP path for comparison) vs a fresh cvxpy build-and-solve (goal ≥ 10× faster) and vs a direct
   Clarabel call on the same conic data (goal ≤ 2×); cvxpy's bare
   ``problem.solve`` for reference;
 * local sweep throughput vs worker processes (1, 2), exact and convex;
@@ -28,7 +28,6 @@ import argparse
 import os
 import platform
 import statistics
-import subprocess
 import sys
 import time
 import warnings
@@ -37,6 +36,9 @@ from pathlib import Path
 import numpy as np
 
 import rpoplan
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import batch_vs_matmul, process_time, write_table  # noqa: E402
 from rpoplan.sweep import Dispersion, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,37 +47,13 @@ OVERACT = ROOT / "problems" / "dannemiller-overactuated.toml"
 SIGMA = [1000.0, 1000.0, 1000.0, 1.0, 1.0, 1.0]
 
 
-def best_of(fn, repeat: int = 3) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
-
 def key(res):
     return [(k, s.mean, s.std, s.p50, s.p95, s.p99, s.max) for k, s in res.stats.items()]
 
 
 def bench_matmul(rows, n: int) -> None:
-    sc = rpoplan.load_scenario(DISPERSED)
-    gains = rpoplan.precompute_gains(sc)
-    X = sc.s0 + np.random.default_rng(0).normal(size=(n, 6))
-    out = np.empty((n, gains.G.shape[0]))
-    GT_c = np.ascontiguousarray(gains.G.T)
-    tb, tg, ratios = [], [], []
-    for _ in range(7):
-        # OpenBLAS's workers spin after a threaded call and would take the cores
-        # from the next block: pause before each (as benchmarks/bench_core.py does).
-        time.sleep(0.2)
-        b = min(best_of(lambda: np.matmul(X, gains.G.T, out=out), 5), best_of(lambda: np.matmul(X, GT_c, out=out), 5))
-        time.sleep(0.2)
-        g = best_of(lambda: gains.solve(X, out=out), 5)
-        tb.append(b), tg.append(g), ratios.append(g / b)
-    rows.append((f"exact batch targeting `ExactGains.solve`, {n:.0e} states", f"{np.median(tg) * 1e3:.1f} ms",
-                 f"bare numpy matmul (n×6)@(6×10) {np.median(tb) * 1e3:.1f} ms (range {min(tb) * 1e3:.1f}–{max(tb) * 1e3:.1f})",
-                 f"{np.median(ratios):.2f}× (range {min(ratios):.2f}–{max(ratios):.2f})", "≤ 1.5×"))
+    gains = rpoplan.precompute_gains(rpoplan.load_scenario(DISPERSED))
+    rows.append(batch_vs_matmul(gains, n, f"exact batch targeting `ExactGains.solve`, {n:.0e} states"))
 
 
 def bench_exact_sweep(rows, big: int) -> dict:
@@ -222,12 +200,9 @@ def bench_dask(rows, n_exact: int, n_convex: int, local) -> None:
 
 
 def bench_cli(rows) -> None:
-    def run(cmd):
-        return lambda: subprocess.run(cmd, check=True, capture_output=True)
-
-    t_np = best_of(run([sys.executable, "-c", "import numpy"]), 5)
-    t_solve = best_of(run([sys.executable, "-m", "rpoplan", "solve", str(DISPERSED), "--quiet"]), 5)
-    t_sweep = best_of(run([sys.executable, "-m", "rpoplan", "sweep", str(DISPERSED), "--quiet"]), 5)
+    t_np = process_time("-c", "import numpy")
+    t_solve = process_time("-m", "rpoplan", "solve", str(DISPERSED), "--quiet")
+    t_sweep = process_time("-m", "rpoplan", "sweep", str(DISPERSED), "--quiet")
     rows.append(("`rpoplan solve` whole process (exact)", f"{t_solve * 1e3:.0f} ms",
                  f"`python -c 'import numpy'` {t_np * 1e3:.0f} ms", f"{t_solve / t_np:.2f}×", "—"))
     rows.append(("`rpoplan sweep` whole process (exact, 10⁵ samples)", f"{t_sweep * 1e3:.0f} ms",
@@ -254,22 +229,11 @@ def main() -> None:
 
     import cvxpy
 
-    lines = [
-        "# Sweep benchmarks",
-        "",
-        (f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.python_implementation()}"
-         f" {platform.python_version()}, numpy {np.__version__}, cvxpy {cvxpy.__version__}."
-         " Shared with other jobs while measured: medians of alternating rounds where noted, else single runs."
-         " Written by `benchmarks/bench_sweep.py`."),
-        "",
-        "| what | time | baseline / peer (same run) | ratio | goal |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    lines += [f"| {a} | {b} | {c} | {d} | {e} |" for a, b, c, d, e in rows]
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out).write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
-
+    machine = (f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, {platform.python_implementation()}"
+               f" {platform.python_version()}, numpy {np.__version__}, cvxpy {cvxpy.__version__}."
+               " Shared with other jobs while measured: medians of alternating rounds where noted, else single runs."
+               " Written by `benchmarks/bench_sweep.py`.")
+    write_table(args.out, "Sweep benchmarks", machine, rows, head="baseline / peer (same run)")
 
 if __name__ == "__main__":
     main()
