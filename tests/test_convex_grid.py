@@ -140,6 +140,28 @@ def test_primer_equals_minus_Bk_transpose_lambda(grid_plan):
         assert np.allclose(p[sy.col_axis[cols]], -sy.B[:, cols].T @ lam, rtol=1e-10, atol=1e-12)
 
 
+def test_primer_of_a_resolve_equals_a_fresh_evaluation(grid_plan):
+    # A re-solve serves the primer basis and the λ-independent data from its cache; the
+    # history must equal a from-scratch evaluation of p(t) = −B(t)ᵀ λ and of the checks.
+    model = grid_plan.info["model"]
+    s0 = np.array(grid_plan.scenario.s0) + np.array([20_000.0, 500.0, 3000.0, 1.0, 0.2, 0.5])
+    for x in (s0, grid_plan.scenario.s0):
+        plan = model.resolve(s0=x)
+        ph, sy, lam = plan.info["primer"], plan.system, plan.info["eq_dual"]
+        p = primer_vector(sy, lam, ph.times)
+        np.testing.assert_allclose(ph.p, p, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ph.norm, np.linalg.norm(p, axis=1), rtol=0, atol=1e-12)
+        g = sy.scenario.extensions["grid"]
+        inw = (ph.times >= g.start - 1e-6) & (ph.times <= g.end + 1e-6)
+        assert np.array_equal(ph.in_window, inw)
+        assert ph.max_norm == pytest.approx(np.linalg.norm(p[inw], axis=1).max(), abs=1e-12)
+        active = [b for b in sy.scenario.burns if b.name in plan.info["active_burns"]]
+        pk = primer_vector(sy, lam, [b.time for b in active])
+        want = [np.linalg.norm(pk[i, list(b.components)]) for i, b in enumerate(active)]
+        np.testing.assert_allclose(ph.burn_norm, want, rtol=0, atol=1e-12)
+        assert plan.info["lawden_ok"] is True
+
+
 def test_primer_max_tends_to_one_with_refinement():
     ph = solve_convex(_with_grid(400), method="min-fuel").info["primer"]
     assert ph.ok and ph.max_norm - 1 <= 1e-3

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -9,8 +10,8 @@ from typing import Any
 import numpy as np
 
 from ._assembly import LinearSystem
-from ._scenario import Scenario
-from .dynamics import propagate
+from ._scenario import ANGLE_KEYS, Scenario
+from .dynamics import cw_stm, propagate
 
 __all__ = ["BurnResult", "ConstraintResult", "Trajectory", "Plan", "make_plan"]
 
@@ -154,21 +155,131 @@ class Plan:
         return plotting.plot_plan(self, path, **kwargs)
 
 
-def make_plan(system: LinearSystem, dv, method: str, **extra) -> Plan:
-    """Build a :class:`Plan` from solved components, checking every constraint by propagation."""
+@functools.lru_cache(maxsize=8192)
+def _stm_columns(omega: float, t_from: float, times: tuple, velocity_only: bool) -> np.ndarray:
+    """C(ω, t − t_from) for each t in ``times`` (zero where t < t_from), read-only; memoised.
+
+    A re-solve changes s0 and Δv but not the epochs, so the checks of its
+    plans reuse these (a burn-time grid adds one entry per burn that fires).
+    ``velocity_only`` keeps the columns a velocity change enters, C[:, 3:6].
+    """
+    dt = np.asarray(times, dtype=float) - t_from
+    after = dt >= 0.0
+    C = cw_stm(omega, np.where(after, dt, 0.0))
+    C[~after] = 0.0
+    if velocity_only:
+        C = np.ascontiguousarray(C[..., 3:6])
+    C.setflags(write=False)
+    return C
+
+
+def _constraint_states(sc: Scenario, vecs: np.ndarray) -> np.ndarray:
+    """States at the constraint epochs by superposition, Dannemiller eq. (1).
+
+    ``s(t_c) = C(t_c − t0) s0 + Σ_{t_k ≤ t_c} C(t_c − t_k) [0; Δv_k]`` — the
+    computation of :func:`rpoplan.dynamics.propagate` (post-burn convention),
+    with the transition matrices memoised (:func:`_stm_columns`,
+    :func:`_epochs`).  It uses the dynamics only, not the assembled A and B,
+    so it checks them.
+    """
+    ep = _epochs(sc)
+    out = ep["phi0"] @ np.asarray(sc.s0, dtype=float)
+    fired = np.flatnonzero(np.any(vecs != 0.0, axis=1))  # a zero Δv adds exactly nothing
+    if fired.size:
+        key = fired.tobytes()
+        cols = ep["blocks"].get(key)
+        if cols is None:
+            if len(ep["blocks"]) > 64:
+                ep["blocks"].clear()
+            bt = ep["burn_times"]
+            cols = ep["blocks"][key] = np.stack([_stm_columns(sc.omega, bt[k], ep["times"], True)
+                                                 for k in fired.tolist()])
+        out += np.einsum("bmij,bj->mi", cols, vecs[fired])
+    return out
+
+
+_EPOCHS: dict = {}
+
+
+def _epochs(sc: Scenario) -> dict:
+    """Per (burns, constraints, ω, t0) of a scenario, kept by identity of the tuples (a re-solve
+    reuses them): the epochs, C(t_c − t0) for the constraint times, and the stacked velocity
+    blocks of each set of firing burns seen so far."""
+    hit = _EPOCHS.get(id(sc.constraints))
+    if (hit is not None and hit["burns"] is sc.burns and hit["constraints"] is sc.constraints
+            and hit["omega"] == sc.omega and hit["t0"] == sc.t0):
+        return hit
+    if len(_EPOCHS) > 16:
+        _EPOCHS.clear()
+    times = tuple(c.time for c in sc.constraints)
+    hit = {"burns": sc.burns, "constraints": sc.constraints, "omega": sc.omega, "t0": sc.t0, "times": times,
+           "burn_times": tuple(b.time for b in sc.burns), "phi0": _stm_columns(sc.omega, sc.t0, times, False),
+           "blocks": {}}
+    _EPOCHS[id(sc.constraints)] = hit
+    return hit
+
+
+_ROWS: dict = {}
+
+
+def _rows(constraints: tuple) -> np.ndarray:
+    """The constraint rows stacked (n, 6), kept for the last few constraint tuples (a re-solve reuses its own)."""
+    hit = _ROWS.get(id(constraints))
+    if hit is not None and hit[0] is constraints:
+        return hit[1]
+    if len(_ROWS) > 16:
+        _ROWS.clear()
+    rows = np.array([c.row for c in constraints], dtype=float).reshape(-1, 6)
+    _ROWS[id(constraints)] = (constraints, rows)
+    return rows
+
+
+def make_plan(system: LinearSystem, dv, method: str, *, fired=None, zero_burns=None, **extra) -> Plan:
+    """Build a :class:`Plan` from solved components, checking every constraint by propagation.
+
+    Parameters
+    ----------
+    system : LinearSystem
+    dv : array_like (m,)
+        Solved components (system column order).
+    method : str
+    fired : array_like of int, optional
+        Burns outside which ``dv`` is exactly zero (an active-set solution):
+        only these get new :class:`BurnResult` objects, the others are taken
+        from ``zero_burns``.  The propagation skips zero burns either way, so
+        the constraint values are the same.
+    zero_burns : sequence of BurnResult, optional
+        One zero-Δv result per burn (with ``fired``).
+    **extra
+        Plan fields: ``objective``, ``solver``, ``status``, ``info``.
+    """
     sc = system.scenario
     dv = np.asarray(dv, dtype=float).reshape(-1)
     vecs = system.dv_vectors(dv)
-    mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
-    burns = tuple(
-        BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k]) for k, b in enumerate(sc.burns)
-    )
+    if fired is None:
+        mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
+        burns = tuple(
+            BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k]) for k, b in enumerate(sc.burns)
+        )
+    else:
+        fired = np.asarray(fired, dtype=int)
+        if zero_burns is None:
+            z = np.zeros(3)
+            z.setflags(write=False)
+            zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in sc.burns]
+        out = list(zero_burns)
+        v = vecs[fired]
+        mags = np.sqrt(np.einsum("ij,ij->i", v, v)).tolist()
+        for i, k in enumerate(fired.tolist()):
+            b = sc.burns[k]
+            out[k] = BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=mags[i])
+        burns = tuple(out)
     results = []
     if sc.constraints:
-        tc = np.array([c.time for c in sc.constraints])
-        states = propagate(sc.omega, sc.t0, sc.s0, tc, [b.time for b in sc.burns], list(vecs))
-        for c, s in zip(sc.constraints, states):
-            ach = c.achieved(s)
+        states = _constraint_states(sc, vecs)
+        linear = np.einsum("ij,ij->i", _rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
+        for c, s, lin in zip(sc.constraints, states, linear):
+            ach = c.achieved(s) if c.key in ANGLE_KEYS else lin
             res = ach - c.target
             if c.key == "elevation_deg":
                 res = (res + 90.0) % 180.0 - 90.0

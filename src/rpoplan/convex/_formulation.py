@@ -44,7 +44,7 @@ from ._active_set import ActiveSet, sparse_plan
 from ._checks import check_inequalities
 from ._grid import expand_grid, grid_burn_mask, grid_of
 from ._path import position_maps
-from ._primer import PrimerHistory, lawden_basis, lawden_check
+from ._primer import PrimerHistory, lawden_basis, lawden_check, lawden_prepare
 from ._scenario import GridSpec, PathConstraint
 from ._status import STATUS_MESSAGES, AccuracyWarning, resolve_solver
 
@@ -397,6 +397,14 @@ class ConvexModel:
         """
         g = self.grid
         sc = self.system.scenario
+        ord_ = np.inf if self.method == "min-fuel-l1" else 2
+        hit = self._primer_basis.get("last")
+        # A re-solve keeps the burns and the constraint epochs and rows (s0 and the
+        # targets are not in the basis), so the same tuples mean the same basis.
+        if hit is not None and hit[0] is sc.burns and hit[1] is sc.constraints and hit[2] == samples:
+            window, basis, allowed, prep = hit[3]
+            return lawden_check(self.system, lam, dv, window=window, allowed=allowed, ord=ord_, tol=tol,
+                                samples=samples, basis=basis, prep=prep)
         if g is None:
             bt = [b.time for b in sc.burns]
             window = (min(bt), max(bt))
@@ -407,11 +415,14 @@ class ConvexModel:
         cached = self._primer_basis.get(key)
         if cached is None:
             self._primer_basis.clear()  # one entry: the constraints never change under resolve
-            cached = self._primer_basis[key] = (lawden_basis(self.system, window, samples), grid_burn_mask(sc, g))
-        basis, allowed = cached
-        ord_ = np.inf if self.method == "min-fuel-l1" else 2
+            basis = lawden_basis(self.system, window, samples)
+            allowed = grid_burn_mask(sc, g)
+            cached = self._primer_basis[key] = (window, basis, allowed, lawden_prepare(self.system, window, allowed,
+                                                                                       basis))
+        self._primer_basis["last"] = (sc.burns, sc.constraints, samples, cached)
+        window, basis, allowed, prep = cached
         return lawden_check(self.system, lam, dv, window=window, allowed=allowed, ord=ord_, tol=tol, samples=samples,
-                            basis=basis)
+                            basis=basis, prep=prep)
 
     def resolve(self, s0=None, s_c=None, *, strategy: str = "auto", **solve_options) -> Plan:
         """Re-solve with a new initial state and/or constraint values — no recompilation.

@@ -34,7 +34,7 @@ import numpy as np
 from .._assembly import LinearSystem
 from ..dynamics import cw_stm
 
-__all__ = ["PrimerHistory", "primer_vector", "primer_basis", "lawden_basis", "lawden_check"]
+__all__ = ["PrimerHistory", "primer_vector", "primer_basis", "lawden_basis", "lawden_prepare", "lawden_check"]
 
 
 def primer_basis(system: LinearSystem, times) -> np.ndarray:
@@ -143,6 +143,29 @@ class PrimerHistory:
     ok: bool
 
 
+def lawden_prepare(system: LinearSystem, window: tuple[float, float], allowed: np.ndarray, basis: tuple) -> dict:
+    """What :func:`lawden_check` needs besides λ and Δv: the window slice of the samples,
+    the burn times, a component mask per burn, the sample index of each allowed burn,
+    and the largest gap h between allowed burn times (for the dense tolerance)."""
+    sc = system.scenario
+    t, _, ib = basis
+    bt = np.array([b.time for b in sc.burns])
+    span = 1e-9 * max(window[1] - window[0], 1.0)
+    # t is sorted (lawden_basis), so the window is one slice.
+    i0 = int(np.searchsorted(t, window[0] - span, "left"))
+    i1 = int(np.searchsorted(t, window[1] + span, "right"))
+    inw = np.zeros(t.size, dtype=bool)
+    inw[i0:i1] = True
+    inw.setflags(write=False)
+    mask = np.zeros((len(sc.burns), 3))
+    for k, b in enumerate(sc.burns):
+        mask[k, list(b.components)] = 1.0
+    allowed = np.asarray(allowed, dtype=bool)
+    nodes_t = np.sort(np.concatenate([bt[allowed], [window[0], window[1]]]))
+    return {"i0": i0, "i1": i1, "in_window": inw, "bt": bt, "comp_mask": mask,
+            "node_index": ib[allowed], "h": float(np.diff(nodes_t).max(initial=0.0))}
+
+
 def lawden_check(
     system: LinearSystem,
     lam,
@@ -155,6 +178,7 @@ def lawden_check(
     active_tol: float = 1e-5,
     samples: int = 2001,
     basis: tuple | None = None,
+    prep: dict | None = None,
 ) -> PrimerHistory:
     """Evaluate p(t) and Lawden's necessary conditions on a solved plan.
 
@@ -186,35 +210,35 @@ def lawden_check(
     basis : tuple, optional
         ``lawden_basis(system, window, samples)``, cached by a model that is
         re-solved (it does not depend on λ); computed here when omitted.
+    prep : dict, optional
+        ``lawden_prepare(system, window, allowed, basis)``: the rest of what
+        does not depend on λ or Δv (cached alongside ``basis``).
     """
     sc = system.scenario
-    bt = np.array([b.time for b in sc.burns])
     if basis is None:
         basis = lawden_basis(system, window, samples)
+    if prep is None:
+        prep = lawden_prepare(system, window, allowed, basis)
     t, Et, ib = basis
+    i0, i1, bt = prep["i0"], prep["i1"], prep["bt"]
     lam = np.asarray(lam, dtype=float).reshape(-1)
     p = -(Et.reshape(-1, lam.size) @ lam).reshape(t.size, 3) if lam.size else np.zeros((t.size, 3))
-    nrm = np.linalg.norm(p, ord=ord, axis=1)
-    span = 1e-9 * max(window[1] - window[0], 1.0)
-    inw = (t >= window[0] - span) & (t <= window[1] + span)
+    nrm = np.sqrt(np.einsum("ij,ij->i", p, p)) if ord == 2 else np.linalg.norm(p, ord=ord, axis=1)
     vecs = system.dv_vectors(dv)
-    mags = np.linalg.norm(vecs, ord=ord if ord == 2 else 1, axis=1)
+    mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)) if ord == 2 else np.abs(vecs).sum(axis=1)
     active = mags > active_tol * max(mags.max(initial=0.0), 1e-300)
     pb = p[ib]  # the burn times are among the samples
     # At a burn only its selected components are free, so only they are tested.
-    burn_norm = []
-    for k, b in enumerate(sc.burns):
-        if active[k]:
-            burn_norm.append(np.linalg.norm(pb[k, list(b.components)], ord=ord))
-    burn_norm = np.array(burn_norm)
-    nodes = np.linalg.norm(pb[allowed], ord=ord, axis=1) if np.any(allowed) else np.zeros(0)
+    act = np.flatnonzero(active)
+    pm = pb[act] * prep["comp_mask"][act]  # unselected components zeroed
+    burn_norm = np.sqrt(np.einsum("ij,ij->i", pm, pm)) if ord == 2 else np.abs(pm).max(axis=1, initial=0.0)
+    # Allowed burns fire in every axis, so their node norm is the full ‖p‖ there.
+    nodes = nrm[prep["node_index"]]
     max_nodes = float(nodes.max(initial=0.0))
-    max_w = float(nrm[inw].max(initial=0.0))
-    nodes_t = np.sort(np.concatenate([bt[allowed], [window[0], window[1]]]))
-    h = float(np.diff(nodes_t).max(initial=0.0))
-    dense_tol = tol + (sc.omega * h) ** 2 / 4.0
+    max_w = float(nrm[i0:i1].max(initial=0.0))
+    dense_tol = tol + (sc.omega * prep["h"]) ** 2 / 4.0
     ok = bool(max_nodes <= 1.0 + tol and max_w <= 1.0 + dense_tol and np.all(np.abs(burn_norm - 1.0) <= tol))
     return PrimerHistory(
-        times=t, p=p, norm=nrm, in_window=inw, burn_times=bt[active], burn_norm=burn_norm,
+        times=t, p=p, norm=nrm, in_window=prep["in_window"], burn_times=bt[active], burn_norm=burn_norm,
         max_norm=max_w, max_norm_nodes=max_nodes, tol=tol, dense_tol=dense_tol, ok=ok,
     )

@@ -1,0 +1,93 @@
+"""The plan check (rpoplan._plan): memoised superposition equals propagate, sparse plans equal dense ones.
+
+``make_plan`` verifies every plan by propagating its burns with the CW
+transition matrices (Dannemiller eq. 1), memoised per epoch so that a
+re-solve reuses them.  These tests hold it to ``rpoplan.propagate`` (the
+unmemoised eq. 1) and to the assembled ``A s0 + B dv``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import rpoplan
+from rpoplan import assemble, load_scenario, propagate, solve_exact
+from rpoplan._plan import _constraint_states, make_plan
+
+from conftest import PROBLEMS
+
+
+@pytest.fixture(scope="module")
+def numex():
+    return load_scenario(PROBLEMS / "dannemiller-numerical-example.toml")
+
+
+def _propagated(sc, vecs):
+    return propagate(sc.omega, sc.t0, sc.s0, [c.time for c in sc.constraints], [b.time for b in sc.burns], list(vecs))
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    s0=st.lists(st.floats(-1e5, 1e5), min_size=6, max_size=6),
+    dv=st.lists(st.floats(-50.0, 50.0), min_size=10, max_size=10),
+    zero=st.lists(st.booleans(), min_size=5, max_size=5),
+)
+def test_memoised_superposition_equals_propagate(numex, s0, dv, zero):
+    sc = numex.with_initial_state(s0)
+    sy = assemble(sc)
+    d = np.array(dv)
+    vecs = sy.dv_vectors(d)
+    vecs[np.array(zero)] = 0.0  # burns that do not fire are skipped: the values must not change
+    got = _constraint_states(sc, vecs)
+    want = _propagated(sc, vecs)
+    scale = np.abs(want).max() + 1.0
+    assert np.abs(got - want).max() <= 1e-12 * scale
+    # And the same twice over (the second call is served from the memo).
+    assert np.array_equal(_constraint_states(sc, vecs), got)
+
+
+def test_memo_follows_a_new_epoch_and_mean_motion(numex):
+    plan = solve_exact(numex)
+    vecs = np.array([b.dv for b in plan.burns])
+    first = _constraint_states(numex, vecs)
+    later = dataclasses.replace(numex, t0=numex.t0 - 100.0)
+    other_w = dataclasses.replace(numex, target=dataclasses.replace(numex.target, omega=numex.omega * 1.01))
+    for sc in (later, other_w):
+        got = _constraint_states(sc, vecs)
+        assert not np.allclose(got, first)
+        np.testing.assert_allclose(got, _propagated(sc, vecs), rtol=1e-12, atol=1e-9)
+
+
+def test_constraint_values_equal_the_assembled_system(numex):
+    plan = solve_exact(numex)
+    sy = plan.system
+    achieved_linear = sy.A @ numex.s0 + sy.B @ plan.dv  # rows · s at each epoch (elevation row: 0)
+    for c, v, row_label in zip(plan.constraints, achieved_linear, sy.row_labels):
+        assert c.label == row_label
+        if c.label.startswith("elevation"):
+            assert c.residual == pytest.approx(0.0, abs=1e-10)
+        else:
+            assert c.achieved == pytest.approx(v, rel=1e-10, abs=1e-9)
+
+
+def test_sparse_plan_equals_the_dense_plan(numex):
+    plan = solve_exact(numex)
+    sy = plan.system
+    dv = np.array(plan.dv)
+    off = [1, 3]  # NH and TPI set to zero: a plan that fires NC, NSR and TPF only
+    for k in off:
+        dv[sy.col_burn == k] = 0.0
+    dense = make_plan(sy, dv, "exact")
+    sparse = make_plan(sy, dv, "exact", fired=[0, 2, 4])
+    assert [b.name for b in sparse.burns] == [b.name for b in dense.burns]
+    for a, b in zip(sparse.burns, dense.burns):
+        assert np.array_equal(a.dv, b.dv) and a.magnitude == b.magnitude
+    for a, b in zip(sparse.constraints, dense.constraints):
+        assert a.label == b.label and a.achieved == pytest.approx(b.achieved, rel=1e-13, abs=1e-12)
+    assert sparse.burns[1].dv.flags.writeable is False and sparse.dv.flags.writeable is False
+    assert rpoplan.Plan is type(sparse)
