@@ -213,3 +213,71 @@ def test_few_burns_are_solved_directly_and_match_the_full_solve():
 def test_unknown_strategy_is_a_scenario_error(scenario):
     with pytest.raises(ScenarioError, match="strategy"):
         _fresh_model(scenario).resolve(s0=scenario.s0, strategy="fast")
+
+
+# --------------------------------------------------------------------------- prebuilt reduced problems
+def test_a_reduced_problem_reloaded_with_another_set_equals_a_fresh_build(scenario):
+    # Reduced problems are cached by the component counts of S and reloaded with a data
+    # update when S changes; the reloaded solver must solve exactly the new problem.
+    import clarabel
+
+    from rpoplan.convex._active_set import ActiveSet
+
+    model = _fresh_model(scenario)
+    model.resolve(s0=scenario.s0)  # builds the model's ActiveSet
+    aset = model._active_set
+    s0 = np.array(scenario.s0) + np.array(PERTURBATIONS["moderate"])
+    model.s0.value = s0
+    r = model._rhs_scaled()
+
+    def settings():
+        st = clarabel.DefaultSettings()
+        st.verbose = False
+        for k, v in REDUCED_SETTINGS.items():
+            setattr(st, k, v)
+        return st
+
+    named = np.flatnonzero(aset.always)
+    grid = np.flatnonzero(~aset.always)
+    s1 = np.sort(np.concatenate([named, grid[10:14]]))
+    s2 = np.sort(np.concatenate([named, grid[40:44]]))  # same counts, other burns
+    red = aset._reduced(s1, "t", settings)
+    first, _ = aset._solve_reduced(red, r)
+    again = aset._reduced(s2, "t", settings)
+    assert again is red and np.array_equal(red.burns, s2)  # reloaded, not rebuilt
+    (y2, nu2), sol2 = aset._solve_reduced(red, r)
+    fresh = ActiveSet(aset.Bs, aset.v_ref, aset.col_burn, aset.K, aset.kind, aset.always)
+    (yf, nuf), solf = fresh._solve_reduced(fresh._reduced(s2, "t", settings), r)
+    assert fresh._reduced(s2, "t", settings) is not red
+    np.testing.assert_allclose(y2, yf, rtol=0, atol=1e-7 * np.abs(yf).max())
+    np.testing.assert_allclose(nu2, nuf, rtol=0, atol=1e-7 * np.abs(nuf).max())
+    assert sol2.obj_val == pytest.approx(solf.obj_val, rel=1e-9)
+    assert not np.allclose(first[0], y2)  # the two sets really are different problems
+
+
+def test_min_norm_operator_is_the_pseudo_inverse():
+    from rpoplan.convex._active_set import min_norm_operator
+
+    rng = np.random.default_rng(3)
+    M = rng.normal(size=(10, 24))
+    np.testing.assert_allclose(min_norm_operator(M), np.linalg.pinv(M), rtol=0, atol=1e-12)
+    # Rank-deficient rows: the Gram matrix is singular, the SVD pseudo-inverse is used.
+    D = np.vstack([M[:9], M[0] + M[1]])
+    np.testing.assert_allclose(min_norm_operator(D), np.linalg.pinv(D), rtol=0, atol=1e-9)
+
+
+def test_resolve_uses_its_settings_and_takes_options(scenario):
+    # RESOLVE_SETTINGS (no iterative refinement) on the active-set path; user options still reach Clarabel.
+    from rpoplan import SolverError
+    from rpoplan.convex._formulation import RESOLVE_SETTINGS
+
+    assert RESOLVE_SETTINGS == {"iterative_refinement_enable": False}
+    model = _fresh_model(scenario)
+    s0 = np.array(scenario.s0) + np.array(PERTURBATIONS["small"])
+    plan = model.resolve(s0=s0, solver_options={"max_iter": 200})
+    assert plan.info["resolve"]["strategy"] == "active-set"
+    _assert_same_plan(plan, scenario.with_initial_state(s0))
+    # Three interior-point iterations certify nothing: the full path is tried and its status is an error.
+    with pytest.raises(SolverError, match="user_limit") as err:
+        model.resolve(s0=s0, solver_options={"max_iter": 3})
+    assert err.value.status == "user_limit"

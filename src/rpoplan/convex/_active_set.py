@@ -45,7 +45,6 @@ propagation through every burn).
 
 from __future__ import annotations
 
-import dataclasses
 from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Any
@@ -56,7 +55,7 @@ import scipy.sparse as sps
 from .._assembly import LinearSystem
 from .._plan import BurnResult, Plan, make_plan
 
-__all__ = ["ActiveSet", "ReducedSolution", "sparse_plan", "CERT_TOL"]
+__all__ = ["ActiveSet", "ReducedSolution", "sparse_plan", "min_norm_operator", "CERT_TOL"]
 
 #: Accepted dual infeasibility max_k q_k − 1 outside S (relative gap bound).
 #: Clarabel's default gap and feasibility tolerances are 1e-8, so the duals
@@ -77,19 +76,21 @@ ADD_PER_ROUND = 8
 #: Rounds before giving up (S grows every round, so this only bounds the work).
 MAX_ROUNDS = 40
 
-#: Reduced problems cached per model (keyed by S).
+#: Reduced problems cached per model (keyed by the number of components of each burn
+#: in S: a new S with the same counts is a data update of a cached one).
 CACHE_SIZE = 16
 
 
 @dataclass
 class _Reduced:
-    """Prebuilt Clarabel problem (P_S) for one burn set S."""
+    """Prebuilt Clarabel problem (P_S), loaded with the burn set S."""
 
     burns: np.ndarray  # S, sorted burn indices
     cols: np.ndarray  # columns of S (system column indices), grouped by burn
-    solver: Any  # clarabel.DefaultSolver, data b updated per solve
-    pinv: np.ndarray  # B_s[:, cols]⁺ for the polish step
+    solver: Any  # clarabel.DefaultSolver, data A (per S) and b (per r) updated in place
     n_cone: int  # rows after the n equality rows (b = [r; 0])
+    eq_rows: np.ndarray  # 0 … n − 1, the rows of b a new r updates
+    polish: np.ndarray | None = None  # B_s,S⁺ once S is reused (dropped when A is updated)
 
 
 @dataclass
@@ -107,7 +108,7 @@ class ReducedSolution:
     cols : ndarray of int
         Columns of the final burn set.
     pinv : ndarray
-        Pseudo-inverse of ``B_s[:, cols]`` (polish within the set).
+        ``B_s[:, cols]⁺`` (the polish step within the set; :func:`min_norm_operator`).
     info : dict
         ``strategy``, ``burns``, ``columns``, ``rounds``, ``certificate``
         (max_k q_k over all burns), ``certificate_outside`` (over k ∉ S),
@@ -204,49 +205,69 @@ class ActiveSet:
 
     # ------------------------------------------------------------------ reduced problem
     def _reduced(self, burns: np.ndarray, settings_key, make_settings) -> _Reduced:
-        key = burns.tobytes() + repr(settings_key).encode()
+        """The Clarabel problem (P_S) for the burn set S, with its values loaded.
+
+        The sparsity of (P_S) depends only on the number of components of
+        each burn in S (the equality block is dense), so solvers are cached
+        per that signature: a new S of a known signature is a data update
+        ``solver.update(A=…)`` of the values of its B_s columns, and the
+        symbolic factorisation and allocations are kept (which is why
+        presolve, which would forbid updates, is off for these problems).
+        """
+        d = self._counts[burns]
+        key = d.tobytes() + repr(settings_key).encode()
         red = self._cache.get(key)
-        if red is not None:
+        if red is not None and np.array_equal(red.burns, burns):
             self._cache.move_to_end(key)
             return red
-        import clarabel
-
         cols = self._columns(burns)
         n = self.Bs.shape[0]
         p = cols.size
-        Bsub = self.Bs[:, cols]
-        # CSC assembled directly (scipy's stacking costs more than the solve).
         # Every variable column holds the n equality entries (dense: n ≈ 10)
         # over its −1 in the cone rows; rows are [equality (n); cone rows].
-        colB = np.vstack([Bsub, -np.ones((1, p))]).T  # (p, n + 1)
+        colB = np.empty((p, n + 1))
+        colB[:, :n] = self.BsT[cols]
+        colB[:, n] = -1.0
         if self.kind == "l2":
             # x = [y_S (p), t (|S|)]: min v_ref Σ t_k, B_s,S y = r, (t_k, y_k) ∈ SOC.
-            d = self._counts[burns]
+            data = np.concatenate([colB.ravel(), -np.ones(burns.size)])
+        else:
+            # x = [y⁺, y⁻] ≥ 0: min v_ref Σ(y⁺ + y⁻), B_s,S (y⁺ − y⁻) = r.
+            colBm = colB.copy()
+            colBm[:, :n] *= -1.0
+            data = np.concatenate([colB.ravel(), colBm.ravel()])
+        if red is not None:
+            self._cache.move_to_end(key)
+            red.solver.update(A=data)
+            red.burns, red.cols, red.polish = burns, cols, None
+            return red
+        import clarabel
+
+        if self.kind == "l2":
             nb = burns.size
             nx = p + nb
             c = np.concatenate([np.zeros(p), np.full(nb, self.v_ref)])
             first = np.concatenate([[0], np.cumsum(d + 1)[:-1]])  # cone row of t_k
             y_rows = np.repeat(first + 1, d) + (np.arange(p) - np.repeat(np.cumsum(d) - d, d))
-            data = np.concatenate([colB.ravel(), -np.ones(nb)])
             idx = np.concatenate([np.column_stack([np.tile(np.arange(n), (p, 1)), n + y_rows]).ravel(), n + first])
             nnz = np.concatenate([np.full(p, n + 1), np.ones(nb, dtype=int)])
             cones = [clarabel.ZeroConeT(n)] + [clarabel.SecondOrderConeT(int(di) + 1) for di in d]
         else:
-            # x = [y⁺, y⁻] ≥ 0: min v_ref Σ(y⁺ + y⁻), B_s,S (y⁺ − y⁻) = r.
             nx = 2 * p
             c = np.full(nx, self.v_ref)
-            colBm = colB.copy()
-            colBm[:, :n] *= -1.0
-            data = np.concatenate([colB.ravel(), colBm.ravel()])
             rows_eq = np.tile(np.arange(n), (nx, 1))
             idx = np.column_stack([rows_eq, n + np.arange(nx)]).ravel()
             nnz = np.full(nx, n + 1)
             cones = [clarabel.ZeroConeT(n), clarabel.NonnegativeConeT(nx)]
+        # CSC assembled directly (scipy's stacking costs more than the solve).
         indptr = np.concatenate([[0], np.cumsum(nnz)])
         A = sps.csc_matrix((data, idx, indptr), shape=(n + nx, nx))
         P = sps.csc_matrix((nx, nx))
-        solver = clarabel.DefaultSolver(P, c, A, np.zeros(n + nx), cones, make_settings())
-        red = _Reduced(burns=burns, cols=cols, solver=solver, pinv=np.linalg.pinv(Bsub), n_cone=nx)
+        settings = make_settings()
+        settings.presolve_enable = False  # data updates need the problem as given
+        settings.input_sparse_dropzeros = False
+        solver = clarabel.DefaultSolver(P, c, A, np.zeros(n + nx), cones, settings)
+        red = _Reduced(burns=burns, cols=cols, solver=solver, n_cone=nx, eq_rows=np.arange(n))
         self._cache[key] = red
         if len(self._cache) > CACHE_SIZE:
             self._cache.popitem(last=False)
@@ -254,7 +275,7 @@ class ActiveSet:
 
     def _solve_reduced(self, red: _Reduced, r: np.ndarray):
         n = r.size
-        red.solver.update(b=np.concatenate([r, np.zeros(red.n_cone)]))
+        red.solver.update(b=(red.eq_rows, r))  # partial update: the cone rows of b stay 0
         sol = red.solver.solve()
         if str(sol.status) != "Solved":
             return None, sol
@@ -263,6 +284,27 @@ class ActiveSet:
         y_s = x[:p] if self.kind == "l2" else x[:p] - x[p:]
         nu = np.asarray(sol.z)[:n]
         return (y_s, nu), sol
+
+    def _pinv(self, red: _Reduced) -> np.ndarray:
+        """``B_s,S⁺`` of the loaded set, kept until the set changes."""
+        if red.polish is None:
+            red.polish = min_norm_operator(self.Bs[:, red.cols])
+        return red.polish
+
+    def _grow(self, inS: np.ndarray, q_out: np.ndarray) -> np.ndarray:
+        """S plus the most violating burns outside it: the largest local maxima of q over the
+        (time-ordered) burns above 1 + tol, one per cluster of violators, each with its two
+        neighbours (where the burn slides to)."""
+        viol = q_out > 1.0 + self.tol
+        left = np.concatenate([[-np.inf], q_out[:-1]])
+        right = np.concatenate([q_out[1:], [-np.inf]])
+        peaks = viol & (q_out >= left) & (q_out >= right)
+        cand = np.flatnonzero(peaks if peaks.any() else viol)
+        pick = cand[np.argsort(q_out[cand])[::-1][:ADD_PER_ROUND]]
+        out = inS.copy()
+        for dk in (-1, 0, 1):
+            out[np.clip(pick + dk, 0, self.K - 1)] = True
+        return out
 
     # ------------------------------------------------------------------ column generation
     def solve(self, r: np.ndarray, active: np.ndarray, settings_key=(), make_settings=None):
@@ -326,49 +368,38 @@ class ActiveSet:
                     "tol": self.tol,
                     "solver_iterations": iters,
                 }
-                return ReducedSolution(y=y, burns=burns, nu=nu, cols=red.cols, pinv=red.pinv, info=info, solve_time=t_solve), None
-            # Peaks of q over the (time-ordered) burns: one per cluster of violators.
-            left = np.concatenate([[-np.inf], q_out[:-1]])
-            right = np.concatenate([q_out[1:], [-np.inf]])
-            peaks = viol & (q_out >= left) & (q_out >= right)
-            cand = np.flatnonzero(peaks if peaks.any() else viol)
-            pick = cand[np.argsort(q_out[cand])[::-1][:ADD_PER_ROUND]]
-            for dk in (-1, 0, 1):
-                inS[np.clip(pick + dk, 0, self.K - 1)] = True
+                return ReducedSolution(y=y, burns=burns, nu=nu, cols=red.cols, pinv=self._pinv(red), info=info, solve_time=t_solve), None
+            inS = self._grow(inS, q_out)
             if inS.sum() > MAX_SHARE * self.K:
                 return None, f"column generation reached {MAX_SHARE:.0%} of the burns after {rnd} rounds"
         return None, f"no certificate after {MAX_ROUNDS} rounds"
+
+
+def min_norm_operator(M: np.ndarray) -> np.ndarray:
+    """M⁺ for M (n × p) of full row rank: Mᵀ (M Mᵀ)⁻¹, one small solve instead of an SVD.
+
+    Falls back to the SVD pseudo-inverse when the Gram matrix is singular, or
+    singular in all but name (M M⁺ further than 1e-8 from the identity).
+    """
+    n = M.shape[0]
+    eye = np.eye(n)
+    try:
+        P = M.T @ np.linalg.solve(M @ M.T, eye)
+    except np.linalg.LinAlgError:
+        return np.linalg.pinv(M)
+    if not np.abs(M @ P - eye).max() <= 1e-8:  # NaN fails too
+        return np.linalg.pinv(M)
+    return P
 
 
 def sparse_plan(system: LinearSystem, dv: np.ndarray, burns_in: np.ndarray, method: str, *, zero_burns=None,
                 **extra) -> Plan:
     """:func:`rpoplan._plan.make_plan` for a ``dv`` that is exactly zero outside the burns ``burns_in``.
 
-    The constraint check propagates only those burns (a zero Δv adds exactly
-    zero to every later state, so the values equal a propagation through all
-    burns); the burn list still has every burn of the system, the zero ones
-    taken from ``zero_burns`` (:meth:`ActiveSet.zero_burns`) when given.
+    The constraint check propagates only the burns that fire (a zero Δv adds
+    exactly zero to every later state, so the values equal a propagation
+    through all burns); the burn list still has every burn of the system,
+    the zero ones taken from ``zero_burns`` (:meth:`ActiveSet.zero_burns`)
+    when given.
     """
-    sc = system.scenario
-    dv = np.asarray(dv, dtype=float).reshape(-1)
-    burns_in = np.asarray(burns_in)
-    keep = np.zeros(len(sc.burns), dtype=bool)
-    keep[burns_in] = True
-    cmask = keep[system.col_burn]
-    cidx = np.flatnonzero(cmask)
-    remap = np.cumsum(keep) - 1
-    sub_sc = dataclasses.replace(sc, burns=tuple(sc.burns[k] for k in burns_in))
-    sub = dataclasses.replace(
-        system, scenario=sub_sc, B=system.B[:, cidx], col_labels=tuple(system.col_labels[j] for j in cidx),
-        col_burn=remap[system.col_burn[cidx]], col_axis=system.col_axis[cidx],
-    )
-    plan = make_plan(sub, dv[cidx], method, **extra)
-    if zero_burns is None:
-        z = np.zeros(3)
-        z.setflags(write=False)
-        zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in sc.burns]
-    burns = list(zero_burns)
-    for k, br in zip(burns_in, plan.burns):  # make_plan's read-only results for the burns in S
-        burns[k] = br
-    dv.setflags(write=False)
-    return dataclasses.replace(plan, scenario=sc, system=system, dv=dv, burns=tuple(burns))
+    return make_plan(system, dv, method, fired=burns_in, zero_burns=zero_burns, **extra)

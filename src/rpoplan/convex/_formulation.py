@@ -26,6 +26,7 @@ constraint is multiplied by ``1 / (‖Pb(t)‖ v_ref)`` the same way.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 import time as _time
 import warnings
@@ -64,6 +65,16 @@ DEFAULT_TOL = 1e-6
 #: directions (a burn shared by adjacent grid times) the primal is fixed only
 #: to ~√gap; a tight gap costs ~2 iterations on a problem of a few dozen burns.
 REDUCED_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+#: Clarabel settings of every active-set re-solve.  Iterative refinement of
+#: the KKT solves halves the time of these small problems and is not needed:
+#: "Solved" still means Clarabel's residual and gap tolerances were met, the
+#: certificate is checked on the returned point, and the polish step projects
+#: it onto the equality set.
+RESOLVE_SETTINGS = {"iterative_refinement_enable": False}
+
+#: Accepted values of ``ConvexModel.resolve(strategy=…)``.
+RESOLVE_STRATEGIES = ("auto", "active-set", "full")
 
 #: Largest condition number of the row-normalised B accepted (as the exact method).
 MAX_CONDITION = 1e10
@@ -184,6 +195,7 @@ class ConvexModel:
     _primer_basis: dict = field(default_factory=dict, repr=False)
     _active_set: Any = field(default=None, repr=False)
     _last_active: np.ndarray | None = field(default=None, repr=False)
+    _burn_names: tuple | None = field(default=None, repr=False)
 
     # ------------------------------------------------------------------ access
     @property
@@ -317,13 +329,15 @@ class ConvexModel:
         else:
             cols = reduced.cols
             Bsub = self._Bs[:, cols]
-            ys = y[cols]
-            res_solver = float(self._relres(Bsub @ ys, float(np.linalg.norm(ys)), r).max())
-            y_solver = y.copy()
+            ys0 = y[cols]
+            By = Bsub @ ys0
+            res_solver = float(self._relres(By, math.sqrt(ys0 @ ys0), r).max())
+            ys = ys0
             if polish:
-                ys = ys - reduced.pinv @ (Bsub @ ys - r)
+                ys = ys0 - reduced.pinv @ (By - r)
                 y[cols] = ys
-            res = float(self._relres(Bsub @ ys, float(np.linalg.norm(ys)), r).max())
+                By = Bsub @ ys
+            res = float(self._relres(By, math.sqrt(ys @ ys), r).max())
         if res > tol:
             inaccurate = True
             warnings.warn(
@@ -335,7 +349,8 @@ class ConvexModel:
         if reduced is None:
             step = float(np.linalg.norm(y - y_solver) / max(np.linalg.norm(y), 1e-300))
         else:  # zero outside cols; short vectors also keep multithreaded BLAS-1 calls out of the way
-            step = float(np.linalg.norm(ys - y_solver[cols]) / max(np.linalg.norm(ys), 1e-300))
+            d = ys - ys0
+            step = math.sqrt(d @ d) / max(math.sqrt(ys @ ys), 1e-300)
         # So problem.objective.value and user expressions see the polished point (y has
         # the variable's shape by construction; save_value skips the validation).
         self.y.save_value(np.asarray(y, dtype=float))
@@ -354,8 +369,11 @@ class ConvexModel:
         mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs))
         active = mags > 1e-5 * max(mags.max(initial=0.0), 1e-300)
         self._last_active = active
-        names = [b.name for b in self.system.scenario.burns]
-        info["active_burns"] = tuple(names[k] for k in np.flatnonzero(active))
+        burns = self.system.scenario.burns
+        if self._burn_names is None or self._burn_names[0] is not burns:  # burns never change under resolve
+            self._burn_names = (burns, [b.name for b in burns])
+        names = self._burn_names[1]
+        info["active_burns"] = tuple(itertools.compress(names, active.tolist()))
         info["n_active"] = int(active.sum())
         if nu is not None:
             # ν is the multiplier of the scaled rows w ⊙ (B dv − rhs) = 0 in the
@@ -463,8 +481,8 @@ class ConvexModel:
         **solve_options
             As :meth:`solve`.
         """
-        if strategy not in ("auto", "active-set", "full"):
-            raise ScenarioError(f"unknown resolve strategy {strategy!r}; choose auto, active-set or full",
+        if strategy not in RESOLVE_STRATEGIES:
+            raise ScenarioError(f"unknown resolve strategy {strategy!r}; choose " + ", ".join(RESOLVE_STRATEGIES),
                                 field="strategy")
         sc = self.system.scenario
         if s0 is not None:
@@ -472,7 +490,7 @@ class ConvexModel:
         if s_c is not None:
             sc = _scenario_with_targets(sc, s_c)
         if sc is not self.system.scenario:
-            s_new = np.array([c.value for c in sc.constraints], dtype=float)
+            s_new = self.system.s_c if s_c is None else np.array([c.value for c in sc.constraints], dtype=float)
             self.system = dataclasses.replace(self.system, scenario=sc, s_c=s_new)
         # Shapes and finiteness were checked above (with_initial_state, _scenario_with_targets):
         # save_value skips cvxpy's per-assignment validation, a third of a small re-solve.
@@ -516,6 +534,8 @@ class ConvexModel:
         def make_settings():
             st = clarabel.DefaultSettings()
             st.verbose = bool(verbose)
+            for k, v in RESOLVE_SETTINGS.items():
+                setattr(st, k, v)
             if self.grid is not None:  # flat directions between neighbouring grid times (see REDUCED_SETTINGS)
                 for k, v in REDUCED_SETTINGS.items():
                     setattr(st, k, v)
@@ -523,10 +543,11 @@ class ConvexModel:
                 setattr(st, k, v)
             return st
 
-        try:
-            make_settings()
-        except (AttributeError, TypeError, ValueError) as exc:
-            return None, f"Clarabel rejected solver_options ({exc})"
+        if opts:  # checked here so that a bad option falls back to the full path with its reason
+            try:
+                make_settings()
+            except (AttributeError, TypeError, ValueError) as exc:
+                return None, f"Clarabel rejected solver_options ({exc})"
         if self._active_set is None:
             sc = self.system.scenario
             named = np.ones(len(sc.burns), dtype=bool)
@@ -535,7 +556,8 @@ class ConvexModel:
                 named = np.array([b.name not in gnames for b in sc.burns])
             self._active_set = ActiveSet(self._Bs, self.v_ref, self.system.col_burn, len(sc.burns),
                                          CONVEX_METHODS[self.method], named)
-        red, reason = self._active_set.solve(self._rhs_scaled(), self._last_active,
+        r = self._rhs_scaled()
+        red, reason = self._active_set.solve(r, self._last_active,
                                              settings_key=(bool(verbose), tuple(sorted(opts.items(), key=str))),
                                              make_settings=make_settings)
         if red is None:
