@@ -91,3 +91,17 @@ def test_sparse_plan_equals_the_dense_plan(numex):
         assert a.label == b.label and a.achieved == pytest.approx(b.achieved, rel=1e-13, abs=1e-12)
     assert sparse.burns[1].dv.flags.writeable is False and sparse.dv.flags.writeable is False
     assert rpoplan.Plan is type(sparse)
+
+
+def test_many_firing_burns_go_through_propagate_unmemoised():
+    # A full solve on a grid has every burn ~nonzero: checked by propagate, not memoised.
+    from rpoplan import _plan
+    from rpoplan.convex import expand_grid
+
+    sc = expand_grid(load_scenario(PROBLEMS / "dannemiller-grid.toml"))
+    sy = assemble(sc)
+    vecs = sy.dv_vectors(np.random.default_rng(2).normal(size=sy.shape[1]) * 1e-3)
+    assert (np.any(vecs != 0, axis=1)).sum() > _plan._MEMO_BURNS
+    got = _constraint_states(sc, vecs)
+    np.testing.assert_allclose(got, _propagated(sc, vecs), rtol=1e-12, atol=1e-9)
+    assert not _plan._epochs(sc)["blocks"]

@@ -179,12 +179,16 @@ def _constraint_states(sc: Scenario, vecs: np.ndarray) -> np.ndarray:
     ``s(t_c) = C(t_c − t0) s0 + Σ_{t_k ≤ t_c} C(t_c − t_k) [0; Δv_k]`` — the
     computation of :func:`rpoplan.dynamics.propagate` (post-burn convention),
     with the transition matrices memoised (:func:`_stm_columns`,
-    :func:`_epochs`).  It uses the dynamics only, not the assembled A and B,
-    so it checks them.
+    :func:`_epochs`) when at most :data:`_MEMO_BURNS` burns fire, and by
+    ``propagate`` itself otherwise.  It uses the dynamics only, not the
+    assembled A and B, so it checks them.
     """
     ep = _epochs(sc)
-    out = ep["phi0"] @ np.asarray(sc.s0, dtype=float)
     fired = np.flatnonzero(np.any(vecs != 0.0, axis=1))  # a zero Δv adds exactly nothing
+    if fired.size > _MEMO_BURNS:  # e.g. a full solve on a grid: every burn ~nonzero, a set never seen again
+        bt = np.asarray(ep["burn_times"])[fired]
+        return propagate(sc.omega, sc.t0, sc.s0, np.asarray(ep["times"]), bt, vecs[fired])
+    out = ep["phi0"] @ np.asarray(sc.s0, dtype=float)
     if fired.size:
         key = fired.tobytes()
         cols = ep["blocks"].get(key)
@@ -199,6 +203,10 @@ def _constraint_states(sc: Scenario, vecs: np.ndarray) -> np.ndarray:
 
 
 _EPOCHS: dict = {}
+
+#: Largest set of firing burns whose stacked transition matrices are memoised (a re-solve
+#: fires a few dozen at most); larger sets go through :func:`rpoplan.dynamics.propagate`.
+_MEMO_BURNS = 64
 
 
 def _epochs(sc: Scenario) -> dict:
