@@ -262,3 +262,28 @@ def test_gains_large_batch_uses_blocks_and_threads_exactly():
     out = np.empty((X.shape[0], 10))
     assert gains.solve(X, out=out) is out
     np.testing.assert_allclose(out, X @ gains.G.T + gains.d, rtol=1e-13, atol=1e-9)
+
+
+def test_batch_threads_are_pinned_to_distinct_cpus():
+    # The batch pool's threads pin themselves to distinct allowed CPUs (Linux), so that a batch
+    # after a pause does not run both halves on one core.
+    import os
+    import threading
+
+    from rpoplan import _exact
+
+    if not hasattr(os, "sched_setaffinity") or _exact._cpu_count() < 2:
+        pytest.skip("needs Linux and two CPUs")
+    pool, _ = _exact._workers()
+    n = _exact._cpu_count()
+    barrier = threading.Barrier(n)
+
+    def where():
+        barrier.wait(timeout=5.0)
+        return threading.get_native_id(), frozenset(os.sched_getaffinity(0))
+
+    seen = [job.result() for job in [pool.submit(where) for _ in range(n)]]
+    assert len({tid for tid, _ in seen}) == n
+    cpus = [c for _, c in seen]
+    assert all(len(c) == 1 for c in cpus) and len(set(cpus)) == n
+    assert set().union(*cpus) <= set(os.sched_getaffinity(0))

@@ -17,9 +17,9 @@ __all__ = ["solve_exact", "controllability", "ExactGains", "precompute_gains", "
 #: Double precision leaves ~16 digits; at 1e10 the solve still carries ~6.
 DEFAULT_MAX_CONDITION = 1e10
 
-# Rows per block in ExactGains.solve: 4096 × 7 doubles ≈ 230 kB stays in L2;
-# larger blocks were measured 3× slower here while BLAS threads each call
-# (benchmarks/bench_core.py); with BLAS held to one thread 16384–32768 is best.
+# Rows per block in ExactGains.solve: a 4096-row block stays in L2; larger
+# blocks were measured 3× slower here while BLAS threads each call
+# (benchmarks/bench_core.py); with BLAS held to one thread 32768 is best.
 _CHUNK = 4096
 _CHUNK_THREADED = 32768
 # Threads pay off only above this many rows each.
@@ -37,8 +37,43 @@ def _workers():
 
         from threadpoolctl import ThreadpoolController
 
-        _POOL = (ThreadPoolExecutor(_cpu_count(), thread_name_prefix="rpoplan-gains"), ThreadpoolController())
+        pool = ThreadPoolExecutor(_cpu_count(), thread_name_prefix="rpoplan-gains")
+        _pin(pool, _cpu_count())
+        _POOL = (pool, ThreadpoolController())
     return _POOL
+
+
+def _pin(pool, n: int) -> None:
+    """Pin the pool's n threads to distinct allowed CPUs (Linux; elsewhere a no-op).
+
+    Unpinned, a batch that follows a pause (≥ 10 ms idle) often ran its two
+    threads on one core for the whole call, 9.7 ms instead of 5.0 ms for 10⁶
+    states (median of 20 calls here): the scheduler wakes both on the
+    submitting thread's CPU and migrates one only later.  Each thread pins
+    itself (``sched_setaffinity(0, …)`` is per thread on Linux); a barrier
+    makes every thread take exactly one pin task.
+    """
+    import os
+    import threading
+
+    if not hasattr(os, "sched_setaffinity") or n < 2:
+        return
+    cpus = sorted(os.sched_getaffinity(0))
+    barrier = threading.Barrier(n)
+    slots = iter(range(n))
+    lock = threading.Lock()
+
+    def pin():
+        with lock:
+            k = next(slots)
+        try:
+            os.sched_setaffinity(0, {cpus[k % len(cpus)]})
+            barrier.wait(timeout=5.0)
+        except (OSError, threading.BrokenBarrierError):  # a restricted or busy machine: stay unpinned
+            pass
+
+    for job in [pool.submit(pin) for _ in range(n)]:
+        job.result()
 
 
 def _cpu_count() -> int:
@@ -221,23 +256,33 @@ class ExactGains:
         return res
 
     def _solve_range(self, X: np.ndarray, res: np.ndarray, lo: int, hi: int, chunk: int) -> None:
-        # dv = [s0, 1] · [Gᵀ; dᵀ], block by block through a small buffer that
-        # stays in cache: the offset d costs no extra pass over the output.
-        Ga = self._augmented
-        buf = np.ones((min(chunk, hi - lo), 7))
+        # dv = s0 · Gᵀ + d block by block: each block's matmul reads s0 where it is,
+        # and d is added while the block is still in cache, as one contiguous add
+        # over the flattened block (a broadcast add over rows of m costs twice as
+        # much; staging [s0, 1] in a buffer for one matmul with [Gᵀ; dᵀ] costs a
+        # strided copy: both measured slower, benchmarks/bench_core.py).
+        GT = self._GT
+        m = self.d.size
+        flat = res.flags.c_contiguous
+        dd = np.tile(self.d, min(chunk, hi - lo)) if flat else self.d
         for i in range(lo, hi, chunk):
             k = min(chunk, hi - i)
-            buf[:k, :6] = X[i : i + k]
-            np.matmul(buf[:k], Ga, out=res[i : i + k])
+            o = res[i : i + k]
+            np.matmul(X[i : i + k], GT, out=o)
+            if flat:
+                v = o.reshape(-1)  # a view: the rows of a C-contiguous res are contiguous
+                v += dd[: k * m]
+            else:
+                o += self.d
 
     @property
-    def _augmented(self) -> np.ndarray:
-        """[Gᵀ; dᵀ], shape (7, m), C-contiguous (cached)."""
-        ga = self.__dict__.get("_ga")
-        if ga is None:
-            ga = np.vstack([self.G.T, self.d])
-            object.__setattr__(self, "_ga", ga)
-        return ga
+    def _GT(self) -> np.ndarray:
+        """Gᵀ, shape (6, m), C-contiguous (cached)."""
+        gt = self.__dict__.get("_gt")
+        if gt is None:
+            gt = np.ascontiguousarray(self.G.T)
+            object.__setattr__(self, "_gt", gt)
+        return gt
 
     def dv_vectors(self, s0) -> np.ndarray:
         """Per-burn Δv vectors for a batch, shape (n, n_burns, 3)."""
