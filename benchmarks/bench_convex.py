@@ -189,9 +189,9 @@ def _table(rows) -> str:
         "| fresh build+solve [s] | re-solve, active set [s] | fresh / re-solve | rounds (median, max) "
         "| burns in S (median) | max certificate − 1 | max gap bound | max objective Δ vs fresh "
         "| re-solve, full DPP [s] | fresh / full re-solve | cvxpy problem.solve [s] | direct Clarabel [s] "
-        "| cvxpy / direct | Clarabel time, full [s] | Clarabel time, active set [s] | param tensor (shape, nnz) "
+        "| cvxpy / direct | re-solve / direct | Clarabel time, full [s] | Clarabel time, active set [s] | param tensor (shape, nnz) "
         "| peak RSS [MB] | tracemalloc peak [MB] |",
-        "|" + "---|" * 26,
+        "|" + "---|" * 27,
     ]
     for r in rows:
         out.append(
@@ -202,6 +202,7 @@ def _table(rows) -> str:
             f"| {r['gap_bound_max']:.1e} | {r['objective_agreement_max']:.1e} "
             f"| {r['resolve_full_s']:.4f} | {r['fresh_s'] / r['resolve_full_s']:.1f}× | {r['resolve_cvx_s']:.4f} "
             f"| {r['direct_clarabel_s']:.4f} | {r['resolve_cvx_s'] / r['direct_clarabel_s']:.2f}× "
+            f"| **{r['resolve_s'] / r['direct_clarabel_s']:.2f}×** "
             f"| {r['solver_resolve_s']:.4f} | {r['solver_active_set_s']:.5f} "
             f"| {tuple(r['tensor_shape'])}, {r['tensor_nnz']} | {r['rss_peak_mb']:.0f} (imports {r['rss_imports_mb']:.0f}) "
             f"| {r['tracemalloc_peak_mb']:.1f} |"
@@ -243,7 +244,7 @@ initial state s0 = paper's s0 + N(0, [20000 ft, 500 ft, 3000 ft, 1, 0.2, 0.5 ft/
 - *re-solve, full DPP*: `model.resolve(s0, strategy="full")` (cvxpy reuses its compiled parameter tensor, whole
   problem to Clarabel); *cvxpy problem.solve*: the bare `problem.solve` after setting `s0`.
 - *direct Clarabel*: `clarabel.DefaultSolver(P, q, A, b, cones)` + `solve()` on `problem.get_problem_data(CLARABEL)`
-  of the full problem (*cvxpy / direct* compares the two on the same conic data).
+  of the full problem, Clarabel's defaults (*cvxpy / direct* and *re-solve / direct* compare with it).
 - *param tensor*: cvxpy's DPP tensor mapping (s0, s_c) to the conic data (rows = entries of A and b).
 - *peak RSS*: `ru_maxrss` of the subprocess (includes the interpreter and imports, shown in brackets).
 

@@ -7,9 +7,12 @@
 * exact sweep throughput (samples/s), exact percentiles and histogram sketch,
   including a 10⁸-sample sweep;
 * convex re-solve as the sweep does it (``ConvexModel.resolve``: the direct
-  Clarabel path without a grid; the cold full DPP path for comparison) vs a fresh cvxpy build-and-solve (goal ≥ 10× faster) and vs a direct
-  Clarabel call on the same conic data (goal ≤ 2×); cvxpy's bare
-  ``problem.solve`` for reference;
+  Clarabel path without a grid; the cold full DPP path for comparison) vs a
+  fresh cvxpy build-and-solve (goal ≥ 10× faster) and vs a direct Clarabel
+  call on the same conic data (goal ≤ 2×), with Clarabel's defaults and with
+  the re-solve's own settings; cvxpy's bare ``problem.solve`` for reference.
+  Blocks of back-to-back calls, as a sweep makes them, alternate round by
+  round;
 * local sweep throughput vs worker processes (1, 2), exact and convex;
 * Dask LocalCluster (2 single-threaded worker processes) vs 2 local processes
   on the same sweeps (results checked identical);
@@ -74,7 +77,18 @@ def bench_exact_sweep(rows, big: int) -> dict:
     return out
 
 
-def bench_convex_resolve(rows, rounds: int = 41) -> None:
+def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
+    """Convex re-solve vs a fresh build-and-solve and vs direct Clarabel calls.
+
+    A sweep re-solves back to back, so each round times blocks of ``block``
+    consecutive calls, each with its own dispersed s0, per contender (the
+    re-solve, the cold full DPP path, cvxpy's bare ``problem.solve``, and
+    direct Clarabel calls on conic data prepared before the block), and one
+    fresh ``solve_convex``; blocks alternate round by round and the medians
+    of the per-call times over the rounds are reported.  Direct Clarabel is
+    timed twice: with Clarabel's defaults, and with the settings the re-solve
+    itself uses (:data:`rpoplan.convex._formulation.RESOLVE_SETTINGS`).
+    """
     import clarabel
     import cvxpy as cp
     import scipy.sparse as sps
@@ -83,10 +97,11 @@ def bench_convex_resolve(rows, rounds: int = 41) -> None:
     )
 
     from rpoplan.convex import build_model, solve_convex
+    from rpoplan.convex._formulation import RESOLVE_SETTINGS
 
     sc = rpoplan.load_scenario(OVERACT)
     disp = Dispersion.from_sigma(SIGMA, seed=5)
-    X = disp.sample(sc.s0, 0, rounds + 1)
+    X = disp.sample(sc.s0, 0, (rounds + 1) * block)
     model = build_model(sc, "min-fuel")
     model.solve()
     bare = build_model(sc, "min-fuel")
@@ -95,51 +110,74 @@ def bench_convex_resolve(rows, rounds: int = 41) -> None:
     # and the cold full DPP path that sweeps on a grid take.
     opts = {"strategy": "active-set"}
     full_opts = {"solver_options": {"warm_start": False}, "strategy": "full"}
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    t = {k: [] for k in ("fresh", "resolve", "full", "bare", "direct")}
-    for i, x in enumerate(X):
-        scx = sc.with_initial_state(x)
-        t0 = time.perf_counter()
-        fresh = solve_convex(scx, "min-fuel")
-        t["fresh"].append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        again = model.resolve(s0=x, **opts)
-        t["resolve"].append(time.perf_counter() - t0)
-        assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
-        t0 = time.perf_counter()
-        model.resolve(s0=x, **full_opts)
-        t["full"].append(time.perf_counter() - t0)
+    default = clarabel.DefaultSettings()
+    default.verbose = False
+    same = clarabel.DefaultSettings()
+    same.verbose = False
+    for k, v in RESOLVE_SETTINGS.items():
+        setattr(same, k, v)
+
+    def conic(x):
         bare.s0.value = x
-        t0 = time.perf_counter()
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            bare.problem.solve(solver=cp.CLARABEL, warm_start=False)
-        t["bare"].append(time.perf_counter() - t0)
         data, _, _ = bare.conic_data(cp.CLARABEL)
         nvar = data["c"].size
         P = data.get("P")
         P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
-        args = (P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"]))
+        return P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"])
+
+    def per_call(fn, xs):
         t0 = time.perf_counter()
-        res = clarabel.DefaultSolver(*args, settings).solve()
-        t["direct"].append(time.perf_counter() - t0)
-        assert str(res.status) == "Solved"
+        for x in xs:
+            fn(x)
+        return (time.perf_counter() - t0) / len(xs)
+
+    def bare_solve(x):
+        bare.s0.value = x
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            bare.problem.solve(solver=cp.CLARABEL, warm_start=False)
+
+    def direct(settings):
+        def run(args):
+            res = clarabel.DefaultSolver(*args, settings).solve()
+            assert str(res.status) == "Solved"
+        return run
+
+    t = {k: [] for k in ("fresh", "resolve", "full", "bare", "direct", "direct_same")}
+    for i in range(rounds + 1):
+        xs = X[i * block:(i + 1) * block]
+        t0 = time.perf_counter()
+        fresh = solve_convex(sc.with_initial_state(xs[0]), "min-fuel")
+        t["fresh"].append(time.perf_counter() - t0)
+        t["resolve"].append(per_call(lambda x: model.resolve(s0=x, **opts), xs))
+        again = model.resolve(s0=xs[0], **opts)
+        assert again.info["resolve"]["strategy"] == "direct"
+        assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
+        t["full"].append(per_call(lambda x: model.resolve(s0=x, **full_opts), xs))
+        t["bare"].append(per_call(bare_solve, xs))
+        data = [conic(x) for x in xs]
+        t["direct"].append(per_call(direct(default), data))
+        t["direct_same"].append(per_call(direct(same), data))
         if i == 0:  # warm-up round
             for v in t.values():
                 v.clear()
     med = {k: statistics.median(v) for k, v in t.items()}
+    same_txt = ", ".join(f"{k}={v}" for k, v in RESOLVE_SETTINGS.items())
     rows.append(("convex re-solve as swept (`resolve`, direct Clarabel path), over-actuated min-fuel",
-                 f"{med['resolve'] * 1e3:.2f} ms", f"fresh build-and-solve `solve_convex` {med['fresh'] * 1e3:.2f} ms",
+                 f"{med['resolve'] * 1e3:.3f} ms", f"fresh build-and-solve `solve_convex` {med['fresh'] * 1e3:.2f} ms",
                  f"{med['fresh'] / med['resolve']:.1f}× faster", "≥ 10× faster"))
-    rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.2f} ms",
-                 f"direct `clarabel.DefaultSolver` on the same conic data {med['direct'] * 1e3:.2f} ms",
-                 f"{med['resolve'] / med['direct']:.1f}×", "≤ 2×"))
+    rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.3f} ms",
+                 f"direct `clarabel.DefaultSolver(...).solve()` on the same conic data, Clarabel defaults "
+                 f"{med['direct'] * 1e3:.3f} ms",
+                 f"{med['resolve'] / med['direct']:.2f}×", "≤ 2×"))
+    rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.3f} ms",
+                 f"the same direct call with the re-solve's own settings ({same_txt}) {med['direct_same'] * 1e3:.3f} ms",
+                 f"{med['resolve'] / med['direct_same']:.2f}×", "≤ 2×"))
     rows.append(("convex re-solve, cold full DPP path (sweeps on a burn-time grid)", f"{med['full'] * 1e3:.2f} ms",
-                 f"fresh build-and-solve {med['fresh'] * 1e3:.2f} ms; direct Clarabel {med['direct'] * 1e3:.2f} ms",
+                 f"fresh build-and-solve {med['fresh'] * 1e3:.2f} ms; direct Clarabel {med['direct'] * 1e3:.3f} ms",
                  f"{med['fresh'] / med['full']:.1f}× faster; {med['full'] / med['direct']:.1f}× direct", "—"))
     rows.append(("cvxpy bare `problem.solve` with the new s0 (no rpoplan checks)", f"{med['bare'] * 1e3:.2f} ms",
-                 f"direct Clarabel {med['direct'] * 1e3:.2f} ms", f"{med['bare'] / med['direct']:.1f}×", "—"))
+                 f"direct Clarabel {med['direct'] * 1e3:.3f} ms", f"{med['bare'] / med['direct']:.1f}×", "—"))
 
 
 def bench_workers(rows, n_exact: int, n_convex: int) -> dict:
