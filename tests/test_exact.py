@@ -266,7 +266,8 @@ def test_gains_large_batch_uses_blocks_and_threads_exactly():
 
 def test_batch_threads_are_pinned_to_distinct_cpus():
     # The batch pool's threads pin themselves to distinct allowed CPUs (Linux), so that a batch
-    # after a pause does not run both halves on one core.
+    # after a pause does not run both halves on one core.  The barrier makes the pool run
+    # one task on each of its n threads.
     import os
     import threading
 
@@ -274,6 +275,8 @@ def test_batch_threads_are_pinned_to_distinct_cpus():
 
     if not hasattr(os, "sched_setaffinity") or _exact._cpu_count() < 2:
         pytest.skip("needs Linux and two CPUs")
+    if os.environ.get("RPOPLAN_PIN_THREADS") == "0":
+        pytest.skip("pinning turned off")
     pool, _ = _exact._workers()
     n = _exact._cpu_count()
     barrier = threading.Barrier(n)
@@ -287,3 +290,37 @@ def test_batch_threads_are_pinned_to_distinct_cpus():
     cpus = [c for _, c in seen]
     assert all(len(c) == 1 for c in cpus) and len(set(cpus)) == n
     assert set().union(*cpus) <= set(os.sched_getaffinity(0))
+
+
+def test_pinning_failures_and_concurrent_first_calls(monkeypatch):
+    # A failing sched_setaffinity leaves the thread unpinned without delaying the batch, and
+    # concurrent first calls build one pool.
+    import os
+    import threading
+    import time
+
+    from rpoplan import _exact
+
+    if not hasattr(os, "sched_setaffinity"):
+        pytest.skip("Linux only")
+
+    def refuse(pid, cpus):
+        raise OSError("not allowed")
+
+    monkeypatch.setattr(_exact, "_POOL", None)
+    monkeypatch.setattr(os, "sched_setaffinity", refuse)
+    pools = []
+    threads = [threading.Thread(target=lambda: pools.append(_exact._workers())) for _ in range(4)]
+    t = time.perf_counter()
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert all(p is pools[0] for p in pools)
+    pool, _ = pools[0]
+    assert pool.submit(lambda: 42).result(timeout=2.0) == 42
+    X = np.random.default_rng(0).normal(size=(300_000, 6))
+    gains = ExactGains.from_system(load_scenario(PROBLEMS / "dannemiller-numerical-example.toml"))
+    np.testing.assert_allclose(gains.solve(X), X @ gains.G.T + gains.d, rtol=1e-13, atol=1e-9)
+    assert time.perf_counter() - t < 2.0
+    pool.shutdown()

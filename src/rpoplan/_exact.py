@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,53 +28,55 @@ _ROWS_PER_THREAD = 100_000
 
 
 _POOL = None
+_POOL_LOCK = threading.Lock()
 
 
 def _workers():
     """The batch thread pool and BLAS thread controller, made on first use and kept."""
     global _POOL
-    if _POOL is None:
-        from concurrent.futures import ThreadPoolExecutor
+    with _POOL_LOCK:  # concurrent first calls must not each build (and pin) a pool
+        if _POOL is None:
+            from concurrent.futures import ThreadPoolExecutor
 
-        from threadpoolctl import ThreadpoolController
+            from threadpoolctl import ThreadpoolController
 
-        pool = ThreadPoolExecutor(_cpu_count(), thread_name_prefix="rpoplan-gains")
-        _pin(pool, _cpu_count())
-        _POOL = (pool, ThreadpoolController())
+            n = _cpu_count()
+            pool = ThreadPoolExecutor(n, thread_name_prefix="rpoplan-gains", initializer=_pinner())
+            _POOL = (pool, ThreadpoolController())
     return _POOL
 
 
-def _pin(pool, n: int) -> None:
-    """Pin the pool's n threads to distinct allowed CPUs (Linux; elsewhere a no-op).
+def _pinner():
+    """Thread initializer pinning each new batch thread to the next allowed CPU (Linux).
 
-    Unpinned, a batch that follows a pause (≥ 10 ms idle) often ran its two
+    Unpinned, a batch that followed a pause (≥ 10 ms idle) often ran its two
     threads on one core for the whole call, 9.7 ms instead of 5.0 ms for 10⁶
     states (median of 20 calls here): the scheduler wakes both on the
     submitting thread's CPU and migrates one only later.  Each thread pins
-    itself (``sched_setaffinity(0, …)`` is per thread on Linux); a barrier
-    makes every thread take exactly one pin task.
+    itself once (``sched_setaffinity(0, …)`` is per thread on Linux) to a
+    distinct CPU of the process's affinity set at the time; it stays there for
+    the life of the process.  A failure leaves that thread unpinned, and
+    ``RPOPLAN_PIN_THREADS=0`` in the environment turns pinning off.
     """
     import os
-    import threading
 
-    if not hasattr(os, "sched_setaffinity") or n < 2:
-        return
+    if not hasattr(os, "sched_setaffinity") or os.environ.get("RPOPLAN_PIN_THREADS", "1") == "0":
+        return None
     cpus = sorted(os.sched_getaffinity(0))
-    barrier = threading.Barrier(n)
-    slots = iter(range(n))
+    if len(cpus) < 2:
+        return None
+    counter = iter(range(1 << 62))
     lock = threading.Lock()
 
     def pin():
         with lock:
-            k = next(slots)
+            k = next(counter)
         try:
             os.sched_setaffinity(0, {cpus[k % len(cpus)]})
-            barrier.wait(timeout=5.0)
-        except (OSError, threading.BrokenBarrierError):  # a restricted or busy machine: stay unpinned
+        except OSError:
             pass
 
-    for job in [pool.submit(pin) for _ in range(n)]:
-        job.result()
+    return pin
 
 
 def _cpu_count() -> int:
