@@ -83,14 +83,39 @@ def test_sparse_plan_equals_the_dense_plan(numex):
     for k in off:
         dv[sy.col_burn == k] = 0.0
     dense = make_plan(sy, dv, "exact")
-    sparse = make_plan(sy, dv, "exact", fired=[0, 2, 4])
+    z = np.zeros(3)
+    z.setflags(write=False)
+    zero = [rpoplan.BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in numex.burns]
+    sparse = make_plan(sy, dv, "exact", zero_burns=zero)
     assert [b.name for b in sparse.burns] == [b.name for b in dense.burns]
     for a, b in zip(sparse.burns, dense.burns):
         assert np.array_equal(a.dv, b.dv) and a.magnitude == b.magnitude
     for a, b in zip(sparse.constraints, dense.constraints):
         assert a.label == b.label and a.achieved == pytest.approx(b.achieved, rel=1e-13, abs=1e-12)
-    assert sparse.burns[1].dv.flags.writeable is False and sparse.dv.flags.writeable is False
+    assert sparse.burns[1] is zero[1] and sparse.burns[0] is not zero[0]  # the zero burns are shared
+    assert sparse.burns[0].dv.flags.writeable is False and sparse.dv.flags.writeable is False
     assert rpoplan.Plan is type(sparse)
+
+
+def test_times_before_the_epoch_are_an_error_as_in_propagate(numex):
+    # Scenario construction rejects them; a hand-made replace of t0 must not slip through the memo.
+    late = dataclasses.replace(numex, t0=numex.constraints[0].time + 1.0)
+    vecs = np.zeros((len(numex.burns), 3))
+    with pytest.raises(rpoplan.ScenarioError, match="t0"):
+        _constraint_states(late, vecs)
+    with pytest.raises(rpoplan.ScenarioError):
+        _propagated(late, vecs)
+
+
+def test_constraint_rows_are_read_only(numex):
+    c = numex.constraints[0]
+    with pytest.raises(ValueError):
+        c.row[0] = 2.0
+    # A constraint made by hand with a writable row gets a read-only copy.
+    row = np.array([1.0, 0, 0, 0, 0, 0])
+    made = dataclasses.replace(c, row=row)
+    row[0] = 5.0
+    assert made.row[0] == 1.0 and not made.row.flags.writeable
 
 
 def test_many_firing_burns_go_through_propagate_unmemoised():

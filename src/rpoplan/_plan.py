@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ._assembly import LinearSystem
+from ._errors import ScenarioError
 from ._scenario import ANGLE_KEYS, Scenario
 from .dynamics import cw_stm, propagate
 
@@ -173,7 +174,7 @@ def _stm_columns(omega: float, t_from: float, times: tuple, velocity_only: bool)
     return C
 
 
-def _constraint_states(sc: Scenario, vecs: np.ndarray) -> np.ndarray:
+def _constraint_states(sc: Scenario, vecs: np.ndarray, fired: np.ndarray | None = None) -> np.ndarray:
     """States at the constraint epochs by superposition, Dannemiller eq. (1).
 
     ``s(t_c) = C(t_c − t0) s0 + Σ_{t_k ≤ t_c} C(t_c − t_k) [0; Δv_k]`` — the
@@ -181,10 +182,12 @@ def _constraint_states(sc: Scenario, vecs: np.ndarray) -> np.ndarray:
     with the transition matrices memoised (:func:`_stm_columns`,
     :func:`_epochs`) when at most :data:`_MEMO_BURNS` burns fire, and by
     ``propagate`` itself otherwise.  It uses the dynamics only, not the
-    assembled A and B, so it checks them.
+    assembled A and B, so it checks them.  ``fired``: the burns with a
+    nonzero Δv, when the caller has them.
     """
     ep = _epochs(sc)
-    fired = np.flatnonzero(np.any(vecs != 0.0, axis=1))  # a zero Δv adds exactly nothing
+    if fired is None:
+        fired = _firing(vecs)
     if fired.size > _MEMO_BURNS:  # e.g. a full solve on a grid: every burn ~nonzero, a set never seen again
         bt = np.asarray(ep["burn_times"])[fired]
         return propagate(sc.omega, sc.t0, sc.s0, np.asarray(ep["times"]), bt, vecs[fired])
@@ -210,21 +213,39 @@ _MEMO_BURNS = 64
 
 
 def _epochs(sc: Scenario) -> dict:
-    """Per (burns, constraints, ω, t0) of a scenario, kept by identity of the tuples (a re-solve
-    reuses them): the epochs, C(t_c − t0) for the constraint times, and the stacked velocity
-    blocks of each set of firing burns seen so far."""
-    hit = _EPOCHS.get(id(sc.constraints))
-    if (hit is not None and hit["burns"] is sc.burns and hit["constraints"] is sc.constraints
-            and hit["omega"] == sc.omega and hit["t0"] == sc.t0):
+    """The epochs of a scenario with C(t_c − t0) for its constraint times and the stacked
+    velocity blocks of each set of firing burns seen so far.
+
+    Kept per (burns tuple, constraint times, ω, t0): ``with_initial_state``
+    and new targets keep the burns tuple, so a re-solve finds its entry by
+    the identity of that tuple and the values of the few constraint times.
+    The times are checked against t0 here, once, as ``propagate`` checks
+    them on every call.
+    """
+    last = _EPOCHS.get("last")  # a re-solve: the same tuples as the last call
+    if last is not None and last[0] is sc.constraints and last[1] is sc.burns and last[2] == (sc.omega, sc.t0):
+        return last[3]
+    times = tuple(c.time for c in sc.constraints)
+    key = (id(sc.burns), times, sc.omega, sc.t0)
+    hit = _EPOCHS.get(key)
+    if hit is not None and hit["burns"] is sc.burns:
+        _EPOCHS["last"] = (sc.constraints, sc.burns, (sc.omega, sc.t0), hit)
         return hit
     if len(_EPOCHS) > 16:
         _EPOCHS.clear()
-    times = tuple(c.time for c in sc.constraints)
-    hit = {"burns": sc.burns, "constraints": sc.constraints, "omega": sc.omega, "t0": sc.t0, "times": times,
-           "burn_times": tuple(b.time for b in sc.burns), "phi0": _stm_columns(sc.omega, sc.t0, times, False),
-           "blocks": {}}
-    _EPOCHS[id(sc.constraints)] = hit
+    burn_times = tuple(b.time for b in sc.burns)
+    if (times and min(times) < sc.t0) or (burn_times and min(burn_times) < sc.t0):
+        raise ScenarioError(f"burn and constraint times must be ≥ t0 = {sc.t0} s", field="t0")
+    hit = {"burns": sc.burns, "times": times, "burn_times": burn_times,
+           "phi0": _stm_columns(sc.omega, sc.t0, times, False), "blocks": {}}
+    _EPOCHS[key] = hit
+    _EPOCHS["last"] = (sc.constraints, sc.burns, (sc.omega, sc.t0), hit)
     return hit
+
+
+def _firing(vecs: np.ndarray) -> np.ndarray:
+    """Indices of the burns with a nonzero Δv (a zero Δv adds exactly nothing to later states)."""
+    return np.flatnonzero(vecs.any(axis=1))
 
 
 _ROWS: dict = {}
@@ -242,7 +263,7 @@ def _rows(constraints: tuple) -> np.ndarray:
     return rows
 
 
-def make_plan(system: LinearSystem, dv, method: str, *, fired=None, zero_burns=None, **extra) -> Plan:
+def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, **extra) -> Plan:
     """Build a :class:`Plan` from solved components, checking every constraint by propagation.
 
     Parameters
@@ -251,30 +272,24 @@ def make_plan(system: LinearSystem, dv, method: str, *, fired=None, zero_burns=N
     dv : array_like (m,)
         Solved components (system column order).
     method : str
-    fired : array_like of int, optional
-        Burns outside which ``dv`` is exactly zero (an active-set solution):
-        only these get new :class:`BurnResult` objects, the others are taken
-        from ``zero_burns``.  The propagation skips zero burns either way, so
-        the constraint values are the same.
     zero_burns : sequence of BurnResult, optional
-        One zero-Δv result per burn (with ``fired``).
+        One zero-Δv result per burn, shared by every burn whose Δv is exactly
+        zero (an active-set solution on a grid of thousands of burns creates
+        results only for the few that fire).
     **extra
         Plan fields: ``objective``, ``solver``, ``status``, ``info``.
     """
     sc = system.scenario
     dv = np.asarray(dv, dtype=float).reshape(-1)
     vecs = system.dv_vectors(dv)
-    if fired is None:
+    vecs.setflags(write=False)  # before the burns take their rows as views
+    fired = _firing(vecs)
+    if zero_burns is None:
         mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
         burns = tuple(
             BurnResult(name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k]) for k, b in enumerate(sc.burns)
         )
     else:
-        fired = np.asarray(fired, dtype=int)
-        if zero_burns is None:
-            z = np.zeros(3)
-            z.setflags(write=False)
-            zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in sc.burns]
         out = list(zero_burns)
         v = vecs[fired]
         mags = np.sqrt(np.einsum("ij,ij->i", v, v)).tolist()
@@ -284,7 +299,7 @@ def make_plan(system: LinearSystem, dv, method: str, *, fired=None, zero_burns=N
         burns = tuple(out)
     results = []
     if sc.constraints:
-        states = _constraint_states(sc, vecs)
+        states = _constraint_states(sc, vecs, fired)
         linear = np.einsum("ij,ij->i", _rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
         for c, s, lin in zip(sc.constraints, states, linear):
             ach = c.achieved(s) if c.key in ANGLE_KEYS else lin
@@ -295,5 +310,4 @@ def make_plan(system: LinearSystem, dv, method: str, *, fired=None, zero_burns=N
                 res = (res + math.pi / 2) % math.pi - math.pi / 2
             results.append(ConstraintResult(label=c.label, target=c.target, achieved=float(ach), residual=float(res)))
     dv.setflags(write=False)
-    vecs.setflags(write=False)  # the burns' dv are rows of it
     return Plan(scenario=sc, system=system, method=method, dv=dv, burns=burns, constraints=tuple(results), **extra)

@@ -165,6 +165,15 @@ class Constraint:
     value: float
     event: str | None = None
 
+    def __post_init__(self):
+        # Read-only: plans and primer checks cache per constraints tuple, so a row
+        # must not change under them (a writable row is copied once here).
+        r = self.row
+        if not (isinstance(r, np.ndarray) and r.dtype == np.float64 and r.shape == (6,) and not r.flags.writeable):
+            r = np.array(r, dtype=float).reshape(6)
+            r.setflags(write=False)
+            object.__setattr__(self, "row", r)
+
     def achieved(self, state: np.ndarray) -> float:
         """The constrained quantity evaluated on a post-event state (target's units)."""
         if self.key in ANGLE_KEYS:
@@ -260,7 +269,7 @@ class Scenario(_Picklable):
     def with_initial_state(self, s0) -> "Scenario":
         """A copy of this scenario with another initial state (same units)."""
         s = np.array(s0, dtype=float).reshape(6)
-        if not np.all(np.isfinite(s)):
+        if not np.isfinite(s).all():
             raise ScenarioError("initial state must be finite", field="initial.state")
         s.setflags(write=False)
         return _replace(self, s0=s)

@@ -392,14 +392,16 @@ def min_norm_operator(M: np.ndarray) -> np.ndarray:
     return P
 
 
-def sparse_plan(system: LinearSystem, dv: np.ndarray, burns_in: np.ndarray, method: str, *, zero_burns=None,
-                **extra) -> Plan:
-    """:func:`rpoplan._plan.make_plan` for a ``dv`` that is exactly zero outside the burns ``burns_in``.
+def sparse_plan(system: LinearSystem, dv: np.ndarray, method: str, *, zero_burns=None, **extra) -> Plan:
+    """:func:`rpoplan._plan.make_plan` for a ``dv`` that is exactly zero outside a few burns.
 
     The constraint check propagates only the burns that fire (a zero Δv adds
     exactly zero to every later state, so the values equal a propagation
     through all burns); the burn list still has every burn of the system,
-    the zero ones taken from ``zero_burns`` (:meth:`ActiveSet.zero_burns`)
-    when given.
+    the zero ones shared from ``zero_burns`` (:meth:`ActiveSet.zero_burns`).
     """
-    return make_plan(system, dv, method, fired=burns_in, zero_burns=zero_burns, **extra)
+    if zero_burns is None:
+        z = np.zeros(3)
+        z.setflags(write=False)
+        zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in system.scenario.burns]
+    return make_plan(system, dv, method, zero_burns=zero_burns, **extra)

@@ -403,7 +403,7 @@ class ConvexModel:
         # walk all m columns); equal to problem.objective.value at this y.
         objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
         info["resolve"] = dict(reduced.info)
-        return sparse_plan(system, dv, reduced.burns, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
+        return sparse_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
                            objective=objective, solver=name, status=status, info=info)
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
