@@ -90,6 +90,7 @@ class _Reduced:
     solver: Any  # clarabel.DefaultSolver, data A (per S) and b (per r) updated in place
     n_cone: int  # rows after the n equality rows (b = [r; 0])
     eq_rows: np.ndarray  # 0 … n − 1, the rows of b a new r updates
+    seg: np.ndarray | None = None  # burn (0 … |S| − 1) of each column
     polish: np.ndarray | None = None  # B_s,S⁺ once S is reused (dropped when A is updated)
 
 
@@ -163,6 +164,9 @@ class ActiveSet:
         self._starts = np.concatenate([[0], np.cumsum(self._counts)[:-1]])
         self._cache: OrderedDict[bytes, _Reduced] = OrderedDict()
         self._zero: tuple | None = None
+        # No grid (every burn named): S is always every burn, the same array each time.
+        self._every = np.arange(self.K) if self.always.all() else None
+        self._last: tuple | None = None  # (burns, settings_key, _Reduced) of the last lookup
 
     # ------------------------------------------------------------------ sets
     def initial_set(self, active: np.ndarray) -> np.ndarray:
@@ -214,11 +218,15 @@ class ActiveSet:
         symbolic factorisation and allocations are kept (which is why
         presolve, which would forbid updates, is off for these problems).
         """
+        last = self._last
+        if last is not None and last[0] is burns and last[1] == settings_key and last[2].burns is burns:
+            return last[2]  # the same set object as last time (no grid: every re-solve)
         d = self._counts[burns]
         key = d.tobytes() + repr(settings_key).encode()
         red = self._cache.get(key)
         if red is not None and np.array_equal(red.burns, burns):
             self._cache.move_to_end(key)
+            self._last = (burns, settings_key, red)
             return red
         cols = self._columns(burns)
         n = self.Bs.shape[0]
@@ -240,6 +248,8 @@ class ActiveSet:
             self._cache.move_to_end(key)
             red.solver.update(A=data)
             red.burns, red.cols, red.polish = burns, cols, None
+            red.seg = np.repeat(np.arange(burns.size), d)
+            self._last = (burns, settings_key, red)
             return red
         import clarabel
 
@@ -267,8 +277,10 @@ class ActiveSet:
         settings.presolve_enable = False  # data updates need the problem as given
         settings.input_sparse_dropzeros = False
         solver = clarabel.DefaultSolver(P, c, A, np.zeros(n + nx), cones, settings)
-        red = _Reduced(burns=burns, cols=cols, solver=solver, n_cone=nx, eq_rows=np.arange(n))
+        red = _Reduced(burns=burns, cols=cols, solver=solver, n_cone=nx, eq_rows=np.arange(n),
+                       seg=np.repeat(np.arange(burns.size), d))
         self._cache[key] = red
+        self._last = (burns, settings_key, red)
         if len(self._cache) > CACHE_SIZE:
             self._cache.popitem(last=False)
         return red
@@ -325,15 +337,16 @@ class ActiveSet:
         -------
         ReducedSolution, or (None, reason) when the full problem should be solved instead.
         """
-        inS = self.initial_set(np.asarray(active, dtype=bool))
         # Every burn in the set (no grid to leave out): one direct Clarabel call on
         # the prebuilt data, which skips cvxpy's per-solve round trip.
-        if not inS.all() and inS.sum() > MAX_SHARE * self.K:
+        every = self._every
+        inS = None if every is not None else self.initial_set(np.asarray(active, dtype=bool))
+        if inS is not None and not inS.all() and inS.sum() > MAX_SHARE * self.K:
             return None, "the active set is not smaller than the problem"
         t_solve = 0.0
         iters = 0
         for rnd in range(1, MAX_ROUNDS + 1):
-            burns = np.flatnonzero(inS)
+            burns = every if inS is None else np.flatnonzero(inS)
             red = self._reduced(burns, settings_key, make_settings)
             out, sol = self._solve_reduced(red, r)
             t_solve += float(sol.solve_time)
@@ -342,18 +355,15 @@ class ActiveSet:
                 return None, f"reduced problem status {sol.status}"
             y_s, nu = out
             q = self.primer_norms(nu)
-            q_out = np.where(inS, -np.inf, q)
-            viol = q_out > 1.0 + self.tol
-            if not viol.any():
+            q_out = None if inS is None else np.where(inS, -np.inf, q)  # nothing outside S without a grid
+            if q_out is None or not (q_out > 1.0 + self.tol).any():
                 y = np.zeros(self.Bs.shape[1])
                 y[red.cols] = y_s
                 qmax = float(q.max(initial=0.0))
                 # Weak duality: ν / max(1, q_max) is feasible for (D), so the full
                 # optimum is ≥ −rᵀν / max(1, q_max); F_S is attained by y.
                 if self.kind == "l2":
-                    d = self._counts[burns]
-                    seg = np.repeat(np.arange(burns.size), d)
-                    F = self.v_ref * float(np.sqrt(np.bincount(seg, weights=y_s * y_s)).sum())
+                    F = self.v_ref * float(np.sqrt(np.bincount(red.seg, weights=y_s * y_s)).sum())
                 else:
                     F = self.v_ref * float(np.abs(y_s).sum())
                 D = -float(r @ nu) / max(1.0, qmax)
@@ -363,7 +373,7 @@ class ActiveSet:
                     "columns": int(red.cols.size),
                     "rounds": rnd,
                     "certificate": qmax,
-                    "certificate_outside": float(q_out.max(initial=0.0)) if (~inS).any() else 0.0,
+                    "certificate_outside": 0.0 if q_out is None or inS.all() else float(q_out.max(initial=0.0)),
                     "gap_bound": max(0.0, F - D) / max(abs(F), 1e-300),
                     "tol": self.tol,
                     "solver_iterations": iters,
