@@ -143,12 +143,15 @@ def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
             assert str(res.status) == "Solved"
         return run
 
-    t = {k: [] for k in ("fresh", "resolve", "full", "bare", "direct", "direct_same")}
+    t = {k: [] for k in ("fresh", "cold", "resolve", "full", "bare", "direct", "direct_same")}
     for i in range(rounds + 1):
         xs = X[i * block:(i + 1) * block]
         t0 = time.perf_counter()
         fresh = solve_convex(sc.with_initial_state(xs[0]), "min-fuel")
         t["fresh"].append(time.perf_counter() - t0)
+        t0 = time.perf_counter()  # one re-solve straight after other work (cold caches)
+        model.resolve(s0=xs[-1], **opts)
+        t["cold"].append(time.perf_counter() - t0)
         t["resolve"].append(per_call(lambda x: model.resolve(s0=x, **opts), xs))
         again = model.resolve(s0=xs[0], **opts)
         assert again.info["resolve"]["strategy"] == "direct"
@@ -173,6 +176,10 @@ def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
     rows.append(("convex re-solve as swept (same)", f"{med['resolve'] * 1e3:.3f} ms",
                  f"the same direct call with the re-solve's own settings ({same_txt}) {med['direct_same'] * 1e3:.3f} ms",
                  f"{med['resolve'] / med['direct_same']:.2f}×", "≤ 2×"))
+    rows.append(("convex re-solve, single call straight after a fresh solve (cold caches)", f"{med['cold'] * 1e3:.3f} ms",
+                 f"fresh build-and-solve {med['fresh'] * 1e3:.2f} ms; direct Clarabel (defaults, back to back) "
+                 f"{med['direct'] * 1e3:.3f} ms",
+                 f"{med['fresh'] / med['cold']:.1f}× faster; {med['cold'] / med['direct']:.2f}× direct", "—"))
     rows.append(("convex re-solve, cold full DPP path (sweeps on a burn-time grid)", f"{med['full'] * 1e3:.2f} ms",
                  f"fresh build-and-solve {med['fresh'] * 1e3:.2f} ms; direct Clarabel {med['direct'] * 1e3:.3f} ms",
                  f"{med['fresh'] / med['full']:.1f}× faster; {med['full'] / med['direct']:.1f}× direct", "—"))
