@@ -281,3 +281,36 @@ def test_resolve_uses_its_settings_and_takes_options(scenario):
     with pytest.raises(SolverError, match="user_limit") as err:
         model.resolve(s0=s0, solver_options={"max_iter": 3})
     assert err.value.status == "user_limit"
+
+
+# --------------------------------------------------------------------------- property: any dispersed s0
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_GRID60 = None
+
+
+def _grid60_model():
+    global _GRID60
+    if _GRID60 is None:
+        sc = rpoplan.load_scenario(GRID)
+        sc = dataclasses.replace(sc, extensions={**sc.extensions,
+                                                 "grid": dataclasses.replace(sc.extensions["grid"], count=60)})
+        _GRID60 = (sc, _fresh_model(sc))
+    return _GRID60
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(z=st.lists(st.floats(-2.5, 2.5), min_size=6, max_size=6))
+def test_resolve_of_any_dispersed_state_is_the_full_optimum(z):
+    # One model re-solved for a sequence of dispersed initial states (its last solution
+    # seeds the next, as in a sweep): every plan is a fresh full solve's optimum.
+    sc, model = _grid60_model()
+    s0 = np.array(sc.s0) + np.array(z) * [20_000, 500, 3000, 1, 0.2, 0.5]
+    plan = model.resolve(s0=s0)
+    info = plan.info["resolve"]
+    fresh = solve_convex(sc.with_initial_state(s0), method="min-fuel")
+    assert plan.objective == pytest.approx(fresh.objective, rel=1e-7)
+    _assert_constraints_met(plan)
+    if info["strategy"] == "active-set":
+        assert _certificate(plan) <= 1 + CERT_TOL and info["gap_bound"] <= 1e-7
