@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["best_of", "batch_vs_matmul", "process_time", "write_table"]
+__all__ = ["best_of", "batch_vs_matmul", "clarabel_args", "process_time", "write_table"]
 
 
 def best_of(fn, repeat: int = 5) -> float:
@@ -52,6 +52,21 @@ def batch_vs_matmul(gains, n: int, label: str) -> tuple:
         f"{np.median(ratios):.2f}× (range {min(ratios):.2f}–{max(ratios):.2f})",
         "≤ 1.5×",
     )
+
+
+def clarabel_args(model, s0) -> tuple:
+    """``(P, q, A, b, cones)`` for ``clarabel.DefaultSolver`` from cvxpy's conic data of a
+    ``ConvexModel`` at initial state ``s0`` (P upper-triangular, zero when absent)."""
+    import cvxpy as cp
+    import scipy.sparse as sps
+    from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
+
+    model.s0.value = s0
+    data, _, _ = model.conic_data(cp.CLARABEL)
+    nvar = data["c"].size
+    P = data.get("P")
+    P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
+    return P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"])
 
 
 def process_time(*args: str, repeat: int = 5) -> float:

@@ -39,6 +39,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+from _common import clarabel_args  # noqa: E402
 GRID = ROOT / "problems" / "dannemiller-grid.toml"
 SIZES = (50, 200, 1000, 5000)
 ROUNDS = 9
@@ -53,7 +55,6 @@ def measure(count: int) -> dict:
     import clarabel
     import cvxpy as cp
     import numpy as np
-    from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
 
     import rpoplan
     from rpoplan.convex import build_model
@@ -76,15 +77,8 @@ def measure(count: int) -> dict:
     states = [s_base + rng.normal(scale=[20_000, 500, 3000, 1, 0.2, 0.5]) for _ in range(ROUNDS)]
 
     # Direct Clarabel on the full problem's conic data (as cvxpy builds it for the current s0).
-    import scipy.sparse as sps
-
     def direct_data(s0):
-        full_model.s0.value = s0
-        data, _, _ = full_model.conic_data(cp.CLARABEL)
-        nvar = data["c"].size
-        P = data.get("P")
-        P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
-        return P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"])
+        return clarabel_args(full_model, s0)
 
     settings = clarabel.DefaultSettings()
     settings.verbose = False

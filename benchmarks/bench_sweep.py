@@ -41,7 +41,7 @@ import numpy as np
 import rpoplan
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import batch_vs_matmul, process_time, write_table  # noqa: E402
+from _common import batch_vs_matmul, clarabel_args, process_time, write_table  # noqa: E402
 from rpoplan.sweep import Dispersion, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -91,10 +91,6 @@ def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
     """
     import clarabel
     import cvxpy as cp
-    import scipy.sparse as sps
-    from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import (
-        dims_to_solver_cones,
-    )
 
     from rpoplan.convex import build_model, solve_convex
     from rpoplan.convex._formulation import RESOLVE_SETTINGS
@@ -116,14 +112,6 @@ def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
     same.verbose = False
     for k, v in RESOLVE_SETTINGS.items():
         setattr(same, k, v)
-
-    def conic(x):
-        bare.s0.value = x
-        data, _, _ = bare.conic_data(cp.CLARABEL)
-        nvar = data["c"].size
-        P = data.get("P")
-        P = sps.csc_matrix((nvar, nvar)) if P is None else sps.triu(P).tocsc()
-        return P, data["c"], data["A"], data["b"], dims_to_solver_cones(data["dims"])
 
     def per_call(fn, xs):
         t0 = time.perf_counter()
@@ -158,7 +146,7 @@ def bench_convex_resolve(rows, rounds: int = 21, block: int = 10) -> None:
         assert abs(again.objective - fresh.objective) <= 1e-6 * fresh.objective
         t["full"].append(per_call(lambda x: model.resolve(s0=x, **full_opts), xs))
         t["bare"].append(per_call(bare_solve, xs))
-        data = [conic(x) for x in xs]
+        data = [clarabel_args(bare, x) for x in xs]
         t["direct"].append(per_call(direct(default), data))
         t["direct_same"].append(per_call(direct(same), data))
         if i == 0:  # warm-up round

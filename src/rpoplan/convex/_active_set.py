@@ -37,10 +37,10 @@ for k ∈ S.  Then evaluate all burns at once, ``q_k = ‖B_{s,k}ᵀ ν‖_* / v
   S grows every round, so the loop ends; once S would exceed half of the
   burns the reduced problem no longer pays and the caller solves (P) in full.
 
-The reduced solution has exact zeros outside S, so :func:`sparse_plan`
-propagates only the burns in S when it verifies the plan (adding a zero
-velocity change is exact, so the constraint values are bit-identical to a
-propagation through every burn).
+The reduced solution has exact zeros outside S, so the plan check
+(:func:`rpoplan._plan.make_plan` with ``zero_burns``) propagates only the
+burns that fire (adding a zero velocity change is exact, so the constraint
+values equal a propagation through every burn).
 """
 
 from __future__ import annotations
@@ -52,10 +52,9 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sps
 
-from .._assembly import LinearSystem
-from .._plan import BurnResult, Plan, make_plan
+from .._plan import BurnResult
 
-__all__ = ["ActiveSet", "ReducedSolution", "sparse_plan", "min_norm_operator", "CERT_TOL"]
+__all__ = ["ActiveSet", "ReducedSolution", "min_norm_operator", "CERT_TOL"]
 
 #: Accepted dual infeasibility max_k q_k − 1 outside S (relative gap bound).
 #: Clarabel's default gap and feasibility tolerances are 1e-8, so the duals
@@ -400,18 +399,3 @@ def min_norm_operator(M: np.ndarray) -> np.ndarray:
     if not np.abs(M @ P - eye).max() <= 1e-8:  # NaN fails too
         return np.linalg.pinv(M)
     return P
-
-
-def sparse_plan(system: LinearSystem, dv: np.ndarray, method: str, *, zero_burns=None, **extra) -> Plan:
-    """:func:`rpoplan._plan.make_plan` for a ``dv`` that is exactly zero outside a few burns.
-
-    The constraint check propagates only the burns that fire (a zero Δv adds
-    exactly zero to every later state, so the values equal a propagation
-    through all burns); the burn list still has every burn of the system,
-    the zero ones shared from ``zero_burns`` (:meth:`ActiveSet.zero_burns`).
-    """
-    if zero_burns is None:
-        z = np.zeros(3)
-        z.setflags(write=False)
-        zero_burns = [BurnResult(name=b.name, time=b.time, dv=z, magnitude=0.0) for b in system.scenario.burns]
-    return make_plan(system, dv, method, zero_burns=zero_burns, **extra)

@@ -41,7 +41,7 @@ from .._assembly import LinearSystem, assemble
 from .._errors import InfeasibleError, ScenarioError, SolverError, UncontrollableError
 from .._plan import Plan, make_plan
 from .._scenario import ANGLE_KEYS, Scenario, load_scenario
-from ._active_set import ActiveSet, sparse_plan
+from ._active_set import ActiveSet
 from ._checks import check_inequalities
 from ._grid import expand_grid, grid_burn_mask, grid_of
 from ._path import position_maps
@@ -317,7 +317,7 @@ class ConvexModel:
         ``reduced`` (an active-set :class:`~._active_set.ReducedSolution`)
         means y is exactly zero outside ``reduced.cols``: the polish stays
         within those columns (``B_s,S⁺``) so the zeros stay exact, and the
-        plan is verified by propagating those burns only (:func:`sparse_plan`).
+        plan is verified by propagating the burns that fire only (``make_plan(zero_burns=…)``).
         """
         r = self._rhs_scaled()
         if reduced is None:
@@ -403,8 +403,8 @@ class ConvexModel:
         # walk all m columns); equal to problem.objective.value at this y.
         objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
         info["resolve"] = dict(reduced.info)
-        return sparse_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
-                           objective=objective, solver=name, status=status, info=info)
+        return make_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
+                         objective=objective, solver=name, status=status, info=info)
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
         """Primer vector and Lawden check for a solution (see :mod:`._primer`).
