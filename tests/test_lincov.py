@@ -283,6 +283,26 @@ def test_zero_errors_give_zero_covariances():
         assert total.lower == total.upper == (pytest.approx(total.nominal, rel=1e-15),) * len(total.levels)
 
 
+def test_a_memoised_nominal_plan_reissues_its_warnings_and_keeps_results(monkeypatch):
+    # Every later stage made to warn: the second analysis of the same scenario (its nominal plan memoised)
+    # warns as the first did, open loop does not warn about re-targeting it does not fly, and the
+    # memoised analysis gives the same numbers as the first.
+    from rpoplan.lincov import _plan
+
+    monkeypatch.setattr(_plan, "WARN_CONDITION", 1.0)
+    sc = rpoplan.load_scenario(LINCOV)
+    runs, said = [], []
+    for _ in range(2):
+        with pytest.warns(rpoplan.IllConditionedWarning) as rec:
+            runs.append(linear_covariance(sc))
+        said.append(sorted(str(w.message) for w in rec))
+    assert said[0] == said[1] and any("the re-targeting at NH" in m for m in said[0])
+    np.testing.assert_array_equal(runs[0].dv_covariance, runs[1].dv_covariance)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        linear_covariance(sc, guidance="open-loop")
+
+
 def test_state_covariance_on_a_grid_is_the_transition_of_the_event_covariances():
     res = linear_covariance(rpoplan.load_scenario(LINCOV))
     sc = rpoplan.load_scenario(LINCOV)
@@ -335,6 +355,33 @@ def test_gates_moments_match_a_direct_simulation_of_the_model():
     se_x = np.sqrt((d[:, :, None] * dc[:, None, :]).var(axis=0) / n)
     assert np.all(np.abs(cross) <= 5 * se_x)
 
+
+
+@pytest.mark.parametrize("ratio", [8.0, 20.0, 60.0])
+@pytest.mark.parametrize("mean, variances", [
+    ([0.0, 0.0, 1.0], [1.0, 1e-4, 1e-8]),   # the mean along the covariance's smallest axis
+    ([0.0, 1.0, 0.0], [1.0, 1e-3, 1e-6]),
+    ([0.6, 0.0, 0.8], [1.0, 1e-2, 1e-6]),   # oblique: the hardest case for the log-s trapezoidal rule
+])
+def test_direction_moment_matches_a_gauss_hermite_cube(mean, variances, ratio):
+    # E[ĉĉᵀ] as a 3-D Gauss–Hermite product rule (60³ nodes) of ccᵀ/|c|², another formulation than
+    # direction_moment's 1-D integral in s.  With |c̄| ≥ 8 σ_max the integrand is analytic far from the
+    # nodes, so the cube is exact to ~3e-14 (60 against 80 nodes); the quadrature in s at the step it uses
+    # is held to 1e-12 (a step of 0.5, whose error is exp(−π²/h), misses by 1e-10 to 1e-9 here).
+    from rpoplan.scenario._error_models import direction_moment
+
+    c = np.asarray(mean)
+    rot = np.linalg.qr(np.array([[1.0, 0.2, 0.3], [0.1, 1.0, -0.2], [0.4, 0.0, 1.0]]))[0]
+    P = rot @ np.diag(np.asarray(variances) / ratio**2) @ rot.T
+    c = rot @ c
+    x, w = np.polynomial.hermite_e.hermegauss(60)
+    w = w / w.sum()
+    lam, V = np.linalg.eigh(P)
+    Z = np.stack(np.meshgrid(x, x, x, indexing="ij"), -1).reshape(-1, 3)
+    W = np.einsum("i,j,k->ijk", w, w, w).ravel()
+    C = c + Z @ (V * np.sqrt(np.clip(lam, 0.0, None))).T
+    ref = np.einsum("n,ni,nj->ij", W / (C * C).sum(axis=1), C, C)
+    np.testing.assert_allclose(direction_moment(c, P), ref, rtol=0, atol=1e-12)
 
 # --------------------------------------------------------------------------- LinCov against its Monte Carlo
 @pytest.fixture(scope="module")

@@ -196,14 +196,21 @@ def linear_covariance(scenario, dispersion=None, *, guidance: str | None = None,
     plan = guided_plan(scenario, disp, guidance=guidance, max_condition=max_condition)
     fac = propagate(plan, np.asarray(disp.factor, dtype=float))
     res = LinCovResult.from_factors(plan, disp, fac)
-    # The true state's 3σ must stay where the linear model holds at every burn, as the initial one must.
-    for k, name in enumerate(res.burn_names):
-        for when, P in (("before", res.state_before[k]), ("after", res.state_after[k])):
-            try:
-                check_reach(_Cov(P), scenario)
-            except ScenarioError as exc:
-                raise ScenarioError(f"{when} {name}, the true state's dispersion: {exc.message}",
-                                    field="dispersion") from None
+    # The true state's 3σ must stay where the linear model holds at every burn, as the initial one must:
+    # checked at once on the largest 1σ of each axis over the events, then the event is named.
+    P = np.concatenate([res.state_before, res.state_after])
+    sd = np.sqrt(np.clip(np.diagonal(P, axis1=1, axis2=2), 0.0, None))
+    try:
+        check_reach(_Cov(np.diag(sd.max(axis=0) ** 2)), scenario)
+    except ScenarioError:
+        for k, name in enumerate(res.burn_names):
+            for when, Pk in (("before", res.state_before[k]), ("after", res.state_after[k])):
+                try:
+                    check_reach(_Cov(Pk), scenario)
+                except ScenarioError as exc:
+                    raise ScenarioError(f"{when} {name}, the true state's dispersion: {exc.message}",
+                                        field="dispersion") from None
+        raise
     return res
 
 

@@ -31,11 +31,18 @@ re-computed at their own burns (closed loop).  Stage 1 is the scenario's
 square system itself, through :class:`rpoplan.exact.ExactGains`
 (``G₁ = G Φ(t₀, t₁)``); open loop executes all of stage 1's solution.
 
+What depends on the scenario alone (its nominal plan's checks, the gains, the
+stages) is kept for the last few scenarios analysed, by identity — scenarios
+are immutable — so a study of several error models or guidance modes of one
+scenario targets and checks it once.
+
 Imports numpy only.
 """
 
 from __future__ import annotations
 
+import collections
+import threading
 import warnings
 from dataclasses import dataclass, field
 
@@ -207,31 +214,34 @@ def _stage(system, k: int, A0: np.ndarray, phi_back: np.ndarray, max_condition: 
                  np.ascontiguousarray(gain_all[own]))
 
 
-def guided_plan(scenario, dispersion, *, guidance: str | None = None,
-                max_condition: float = MAX_CONDITION) -> GuidedPlan:
-    """The nominal plan and the guidance of each burn under ``dispersion``'s error models.
+# The nominal plans of the last scenarios analysed, by identity (scenarios are immutable; the entry holds
+# the scenario, so its id cannot be reused while it is kept): a trade study over error models or guidance
+# modes checks and targets each scenario once.  The first analysis's warnings are kept and re-issued.
+_MEMO: collections.OrderedDict = collections.OrderedDict()
+_MEMO_SIZE = 8
+_MEMO_LOCK = threading.Lock()
 
-    Parameters
-    ----------
-    scenario : Scenario
-        A square MM_CW_TGT scenario (as for :func:`rpoplan.solve` with the exact method).
-    dispersion : Dispersion
-        Gives the navigation and execution models and the guidance mode.
-    guidance : {"closed-loop", "open-loop"}, optional
-        Overrides the dispersion's mode.
-    max_condition : float
-        Largest accepted physical condition number (stage 1, and the cut of the later stages).
 
-    Returns
-    -------
-    GuidedPlan
+def _nominal(scenario, max_condition: float) -> dict:
+    """Everything of the guided plan that depends on the scenario alone (memoised; module docstring)."""
+    key = (id(scenario), max_condition)
+    with _MEMO_LOCK:
+        hit = _MEMO.get(key)
+        if hit is not None and hit["scenario"] is scenario:
+            _MEMO.move_to_end(key)
+            return hit
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = _nominal_uncached(scenario, max_condition)
+    out["warnings"] = tuple((w.category, str(w.message)) for w in caught)
+    with _MEMO_LOCK:
+        _MEMO[key] = out
+        while len(_MEMO) > _MEMO_SIZE:
+            _MEMO.popitem(last=False)
+    return out
 
-    Raises
-    ------
-    ScenarioError, NotSquareError, UncontrollableError, PlanCheckError, InequalityError
-        As for :func:`rpoplan.exact.solve_exact`.
-    """
-    mode = check_guidance(dispersion.guidance if guidance is None else guidance, "guidance")
+
+def _nominal_uncached(scenario, max_condition: float) -> dict:
     # The nominal plan passes every check `rpoplan solve` makes (residual, the linear model's validity,
     # caps, path constraints): a scenario the solve refuses is not analysed.
     solve_exact(scenario, max_condition=max_condition)
@@ -260,14 +270,56 @@ def guided_plan(scenario, dispersion, *, guidance: str | None = None,
     G1 = gains.G @ back1
     own1 = system.col_burn == 0
     # Stage 1 is square and controllable (checked by the gains): every constraint reachable, full rank.
-    first = Stage(names[0], 0, tuple(c.label for c in sc.constraints), (), system.B.shape[1], system.B.shape[0],
-                  physical_condition(system), False, np.ascontiguousarray(G1[own1]))
-    stages = [first]
-    if mode == "closed-loop":
+    stages = [Stage(names[0], 0, tuple(c.label for c in sc.constraints), (), system.B.shape[1], system.B.shape[0],
+                    physical_condition(system), False, np.ascontiguousarray(G1[own1]))]
+    with warnings.catch_warnings(record=True) as caught:  # the later stages' warnings concern the closed loop
+        warnings.simplefilter("always")
         for k in range(1, K):
             stages.append(_stage(system, k, system.A, model.stm(sc.t0, times[k]), max_condition, names[k]))
     E = influence(sc, times)
     values = np.array([c.value for c in sc.constraints], dtype=float)
+    for a in (times, vbar, before, ranges, phi0, phis, G1, E, values):
+        a.setflags(write=False)
+    return {"scenario": scenario, "system": system, "names": names, "times": times, "vbar": vbar, "before": before,
+            "ranges": ranges, "phi0": phi0, "phis": phis, "G1": G1, "stages": tuple(stages), "E": E,
+            "values": values, "stage_warnings": tuple((w.category, str(w.message)) for w in caught)}
+
+
+def guided_plan(scenario, dispersion, *, guidance: str | None = None,
+                max_condition: float = MAX_CONDITION) -> GuidedPlan:
+    """The nominal plan and the guidance of each burn under ``dispersion``'s error models.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A square MM_CW_TGT scenario (as for :func:`rpoplan.solve` with the exact method).
+    dispersion : Dispersion
+        Gives the navigation and execution models and the guidance mode.
+    guidance : {"closed-loop", "open-loop"}, optional
+        Overrides the dispersion's mode.
+    max_condition : float
+        Largest accepted physical condition number (stage 1, and the cut of the later stages).
+
+    Returns
+    -------
+    GuidedPlan
+
+    Raises
+    ------
+    ScenarioError, NotSquareError, UncontrollableError, PlanCheckError, InequalityError
+        As for :func:`rpoplan.exact.solve_exact`.
+    """
+    mode = check_guidance(dispersion.guidance if guidance is None else guidance, "guidance")
+    nom = _nominal(scenario, float(max_condition))
+    # The nominal plan's warnings, issued at every analysis; the later stages' in closed loop only.
+    for category, msg in nom["warnings"] + (nom["stage_warnings"] if mode == "closed-loop" else ()):
+        warnings.warn(msg, category, stacklevel=2)
+    sc, names, ranges = nom["scenario"], nom["names"], nom["ranges"]
+    K = len(names)
+    stages = nom["stages"] if mode == "closed-loop" else nom["stages"][:1]
+    times, vbar, before, phi0, phis, G1, E, values = (nom[k] for k in ("times", "vbar", "before", "phi0", "phis",
+                                                                          "G1", "E", "values"))
+    system = nom["system"]
     nav = dispersion.navigation
     exe = dispersion.execution
     nav_specs = nav.specs(names) if nav is not None else [None] * K
@@ -276,12 +328,9 @@ def guided_plan(scenario, dispersion, *, guidance: str | None = None,
     nav_covs = tuple(None if sp is None else np.asarray(sp.covariance_at(float(ranges[k])), dtype=float)
                      for k, sp in enumerate(nav_specs))
     gates = tuple(exe.specs(names)) if exe is not None else (None,) * K
-    arrays = [times, vbar, before, ranges, phi0, phis, G1, system.A, E, values]
-    for a in arrays:
-        a.setflags(write=False)
     return GuidedPlan(
         scenario=sc, guidance=mode, burn_names=names, times=times, t0=float(sc.t0), nominal_dv=vbar,
-        nominal_before=before, ranges=ranges, phi0=phi0, phis=phis, stages=tuple(stages),
+        nominal_before=before, ranges=ranges, phi0=phi0, phis=phis, stages=stages,
         open_gain=np.ascontiguousarray(G1), col_burn=np.asarray(system.col_burn), col_axis=np.asarray(system.col_axis),
         A=system.A, E=E, constraint_labels=tuple(c.label for c in sc.constraints), constraint_values=values,
         nav_factors=nav_factors, nav_covariances=nav_covs, gates=gates,

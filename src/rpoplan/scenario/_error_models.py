@@ -27,6 +27,7 @@ This module imports numpy only.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -229,6 +230,7 @@ class GatesSpec:
                 "pointing_deg": math.degrees(self.pointing)}
 
 
+@functools.lru_cache(maxsize=64)
 def rotation_moments(sigma: float) -> tuple[float, float]:
     """(E[cos|θ|], E[cos²|θ|]) for θ ~ N(0, σ² I₂): |θ|² = 2σ² E with E ~ Exp(1), so
     ``E[cos(b|θ|)] = Σ_n (−1)ⁿ b²ⁿ E|θ|²ⁿ/(2n)! = Σ_n (−2b²σ²)ⁿ n!/(2n)!`` (b = 1 and, for cos² = (1 + cos 2|θ|)/2, b = 2).
@@ -255,13 +257,23 @@ def rotation_moments(sigma: float) -> tuple[float, float]:
     return ecos(1.0), 0.5 * (1.0 + ecos(2.0))
 
 
+# Step in y = log s of direction_moment's trapezoidal rule.  The integrand is analytic within |Im y| < π
+# (its poles are at 1 + 2sλ = 0), but where sλ ≪ 1 ≪ s|b|² it behaves like exp(−s|b|²) = exp(−e^y|b|²),
+# which grows doubly exponentially once |Im y| > π/2 (Re e^{iη} < 0): the strip that bounds the rule's
+# error is |Im y| < π/2, so the error is about exp(−π²/h) — 2.7e-9 at h = 0.5 (measured: 4e-9 on a
+# mean 30σ along the covariance's smallest axis), 7e-18 at h = 0.25 (measured: rounding, 1e-15, against
+# mpmath and against h = 0.05 over 20 000 random means and covariances spanning 12 decades).
+_DM_STEP = 0.25
+
+
 def direction_moment(mean, cov) -> np.ndarray:
     """E[ĉĉᵀ] (ĉ = c/|c|) for a Gaussian c ~ N(``mean``, ``cov``), by a one-dimensional quadrature.
 
     ``E[ccᵀ/|c|²] = ∫_0^∞ E[ccᵀ e^{−s|c|²}] ds`` and, in the eigenbasis of the covariance
     (λ_j, b = Vᵀ c̄), ``E[ccᵀ e^{−s|c|²}] = g(s) (diag(λ/(1 + 2sλ)) + m mᵀ)`` with
     ``m = b/(1 + 2sλ)`` and ``g(s) = Π (1 + 2sλ_j)^{−½} exp(−s Σ b_j²/(1 + 2sλ_j))``: a smooth integrand,
-    integrated by the trapezoidal rule in y = log s (exponentially convergent) over
+    integrated by the trapezoidal rule in y = log s (step 0.25: exponentially convergent, the integrand
+    being analytic and bounded in the strip |Im y| < π/2, error ≈ exp(−π²/0.25) ≈ 7e-18; see ``_DM_STEP``) over
     s ∈ [1e-16, 1e40]/E|c|² (what is cut is below 1e-16 of the trace, which is 1; the integrand
     decays at least like s^{−½} in y beyond).
     A deterministic c gives ūūᵀ; c ≡ 0 has no direction and gives the x axis's (the Monte Carlo's choice).
@@ -289,14 +301,14 @@ def direction_moment(mean, cov) -> np.ndarray:
         return np.outer(c, c) / n2
     b = V.T @ c
     m2 = n2 + float(lam.sum())
-    y = np.arange(np.log(1e-16 / m2), np.log(1e40 / m2), 0.05)
+    y = np.arange(np.log(1e-16 / m2), np.log(1e40 / m2), _DM_STEP)
     s = np.exp(y)
     one = 1.0 + 2.0 * s[:, None] * lam[None, :]
     logg = -0.5 * np.log(one).sum(axis=1) - s * (b * b / one).sum(axis=1)
     w = np.exp(logg + y)  # g(s) ds/dy
     mm = b[None, :] / one
-    M = np.einsum("n,ni,nj->ij", w, mm, mm) + np.diag(np.einsum("n,ni->i", w, lam[None, :] / one))
-    M *= 0.05
+    M = (w[:, None] * mm).T @ mm + np.diag(w @ (lam[None, :] / one))
+    M *= _DM_STEP
     M = V @ M @ V.T
     return 0.5 * (M + M.T) / float(np.trace(M))
 
