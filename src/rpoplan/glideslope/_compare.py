@@ -113,6 +113,8 @@ class LawBudget:
 def rpop_budget(problem: GlideslopeProblem, ref: RpopReference | None = None) -> LawBudget:
     """RPOP Δv = |Δṙ₀| + ∫|u_t| dt and ∫uᵀu = Δṙ₀²/Δ + ∫u_t² dt (Δ the guidance interval).
 
+    Raises ScenarioError on an eccentric target (a Clohessy–Wiltshire result).
+
     Parameters
     ----------
     problem : GlideslopeProblem
@@ -126,6 +128,7 @@ def rpop_budget(problem: GlideslopeProblem, ref: RpopReference | None = None) ->
         the initial impulse |ṙ₀,nominal − ṙ₀| (m/s); not range-checked
         (:func:`compare_laws` does that).
     """
+    problem.require_circular("the RPOP glideslope")
     if ref is None:
         ref = _rpop_ref(problem)
     imp = abs(ref.rdot0 - problem.rdot0)
@@ -210,6 +213,8 @@ def rpop_impulsive_budget(problem: GlideslopeProblem) -> LawBudget:
 def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) -> tuple[LawBudget, OptimalSolution]:
     """Optimal law: Δv = ∫√(u_r² + u_t²) dt and ∫(u_r² + u_t²) dt over ``duration``.
 
+    Raises ScenarioError on an eccentric target (a Clohessy–Wiltshire result).
+
     Parameters
     ----------
     problem : GlideslopeProblem
@@ -224,6 +229,7 @@ def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) ->
     solution : OptimalSolution
         The closed-form trajectory it was integrated on.
     """
+    problem.require_circular("the optimal glideslope law")
     T = duration if duration is not None else (problem.duration or _rpop_ref(problem).duration)
     sol = optimal_solution(
         problem.theta, problem.omega, problem.r0, problem.rdot0, problem.rf, problem.rdotf, T, offset_z=problem.offset[1]
@@ -239,6 +245,7 @@ def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) ->
 
 
 def _rpop_ref(problem: GlideslopeProblem) -> RpopReference:
+    problem.require_circular("the RPOP glideslope")
     return rpop_reference(problem.theta, problem.omega, problem.r0, problem.rf, problem.rdotf, offset_z=problem.offset[1])
 
 
@@ -289,9 +296,10 @@ def compare_laws(problem: GlideslopeProblem) -> LawComparison:
     ConvergenceError
         A budget is not finite, or the closed form failed its own check.
     ScenarioError
-        A law needs more than :data:`DV_SCALE_LIMIT` times the approach's
+        An eccentric target (both laws are Clohessy–Wiltshire results), a law that needs more than :data:`DV_SCALE_LIMIT` times the approach's
         velocity scale (:func:`check_budget`), or bad boundary conditions.
     """
+    problem.require_circular("the RPOP and optimal glideslope laws' comparison")
     ref = _rpop_ref(problem)
     rb = check_budget(rpop_budget(problem, ref), problem)
     ob, sol = optimal_budget(problem, problem.duration if problem.duration is not None else ref.duration)
