@@ -31,7 +31,7 @@ def test_gains_are_the_exact_solve_on_an_eccentric_target():
     gains = rpoplan.precompute_gains(sc)
     X = sc.s0 + np.random.default_rng(1).normal(size=(4, 6)) * [100, 10, 10, 0.1, 0.01, 0.01]
     for x, dv in zip(X, gains.solve(X)):
-        np.testing.assert_allclose(dv, solve_exact(sc.with_initial_state(x)).dv, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(dv, solve_exact(sc.with_initial_state(x)).dv.ravel(), rtol=1e-10, atol=1e-12)
 
 
 @pytest.mark.parametrize("method", ["min-fuel", "min-fuel-l1", "min-energy"])

@@ -19,6 +19,7 @@ RUNS = {
     "verify": [["verify", P + "dannemiller-numerical-example.toml"]],
     "verify-iterate": [["verify", P + "dannemiller-numerical-example.toml", "--iterate"]],
     "glideslope": [["glideslope", P + "glideslope-rbar-cygnus.toml", "--steps", "100", "--simulate"]],
+    "glideslope-eccentric": [["glideslope", str(ROOT / "tests" / "data" / "glideslope-eccentric.toml"), "--steps", "100"]],
     "compare": [["compare", P + "dannemiller-numerical-example.toml", "--solver", "CLARABEL", "--solver", "ECOS"]],
     "sweep": [["sweep", P + "dannemiller-dispersed.toml", "-n", "300"]],
 }

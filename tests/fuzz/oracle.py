@@ -235,7 +235,7 @@ def _oracle_ok(case: Case, run: Run, text: bytes, method: str) -> None:
         if len(run.stdout.strip().splitlines()) < 1:
             _fail("problems-empty", run.stdout)
         return
-    if "--quiet" in case.options and cmd != "sweep":
+    if ("--quiet" in case.options or "-q" in case.options) and not js:  # -q: nothing on success, every command
         if run.stdout.strip():
             _fail("quiet-not-quiet", run.stdout[:200])
         return
