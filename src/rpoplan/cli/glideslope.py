@@ -19,8 +19,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("problem", metavar="PROBLEM", help="scenario TOML file with a [glideslope] table")
     parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
     parser.add_argument(
-        "--solver", default="clarabel", metavar="NAME",
-        help="QP back-end: clarabel (default), osqp or cvxpy (any case)"
+        "--solver", default=None, metavar="NAME",
+        help="QP back-end: clarabel (default), osqp or cvxpy (any case); an eccentric target's QP is solved"
+             " through its KKT system"
     )
     parser.add_argument("--steps", type=int, default=None, metavar="N", help="QP steps (default: the scenario's qp_steps)")
     parser.add_argument(
@@ -34,7 +35,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
              " execution errors), vectorised; print the docking-accuracy statistics",
     )
     parser.add_argument("--plot", metavar="FILE", help="write range and controls against time (.png, .svg or .pdf)")
-    parser.add_argument("--quiet", action="store_true", help="print nothing on success")
+    parser.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
     parser.epilog = (
         "examples:\n  rpoplan glideslope problems/glideslope-vbar-shuttle.toml\n"
         "  rpoplan glideslope problems/glideslope-rbar-cygnus.toml --simulate --plot rbar.png --json\n"
@@ -43,11 +44,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
-def report(problem, *, solver: str = "clarabel", steps: int | None = None, name: str = "") -> dict:
+def report(problem, *, solver: str | None = None, steps: int | None = None, name: str = "") -> dict:
     """Everything the command prints, as the JSON document."""
     from ..glideslope._compare import compare_laws
     from ..glideslope._qp import solve_qp
 
+    if problem.eccentricity > 0.0:
+        return _report_eccentric(problem, steps=steps, name=name)
+    solver = "clarabel" if solver is None else solver
     cmp_ = compare_laws(problem)
     n = problem.qp_steps if steps is None else steps
     qp = solve_qp(
@@ -65,6 +69,8 @@ def report(problem, *, solver: str = "clarabel", steps: int | None = None, name:
     return {
         "scenario": name,
         "omega": problem.omega,
+        "dynamics": problem.model.name if problem.model is not None else "cw",
+        "eccentricity": 0.0,
         "length_unit": problem.length_unit,
         "laws": {"rpop": cmp_.rpop.to_dict(), "optimal": cmp_.optimal.to_dict()},
         "dv_saving_of_optimal": cmp_.dv_saving,
@@ -80,6 +86,23 @@ def report(problem, *, solver: str = "clarabel", steps: int | None = None, name:
             "max_u_error": qp.max_u_error,
             "unit": {"objective": "m^2/s^3 (J = 1/2 integral of u^T u dt)", "max_u_error": "m/s^2"},
         },
+    }
+
+
+def _report_eccentric(problem, *, steps: int | None, name: str) -> dict:
+    """An eccentric target: no closed-form laws (CW results), the QP with the target's own dynamics, labelled."""
+    from ..glideslope._qp_model import solve_qp_model
+
+    qp = solve_qp_model(problem, steps)
+    return {
+        "scenario": name,
+        "omega": problem.omega,
+        "dynamics": qp.dynamics,
+        "eccentricity": qp.eccentricity,
+        "length_unit": problem.length_unit,
+        "laws": None,
+        "duration": float(problem.duration),
+        "qp": qp.to_dict(),
     }
 
 
@@ -99,17 +122,36 @@ def check_finite(doc, path: str = "") -> None:
         raise ConvergenceError(f"the result {path} is {doc!r}, not a finite number; nothing is reported")
 
 
+def _print_eccentric(doc: dict, out) -> None:
+    q = doc["qp"]
+    print(f"{doc['scenario']}  [n = {doc['omega']:.6g} rad/s, e = {doc['eccentricity']:.6g}, dynamics:"
+          f" {doc['dynamics']}, scenario lengths in {doc['length_unit']}]", file=out)
+    print("\nRPOP and the optimal law: not computed (Clohessy–Wiltshire results, circular targets only)", file=out)
+    print(f"\ndiscretised QP with {doc['dynamics']} dynamics, N = {q['n']} ({q['solver']}), t_f = {doc['duration']:.6g} s:",
+          file=out)
+    print(f"  J_N = {q['objective']:.10e} m2/s3 [J = 1/2 int u^T u dt]   total dv = {q['total_dv']:.6g} m/s", file=out)
+    print(f"  J_N/2 = {q['half_steps_objective']:.10e}, Richardson J = {q['richardson_objective']:.10e}:"
+          f" estimated discretisation error {q['estimated_error']:.2e}", file=out)
+    print(f"  off the line between nodes: at most {q['max_offline']:.3g} m", file=out)
+    print(f"  {q['label']}", file=out)
+
+
 def _print_table(doc: dict, out=None) -> None:
+    from .._format import fixed
     out = sys.stdout if out is None else out  # at call time: a default bound at import misses a redirected stdout
+    if doc["laws"] is None:
+        return _print_eccentric(doc, out)
     r, o = doc["laws"]["rpop"], doc["laws"]["optimal"]
     q = doc["qp"]
     print(f"{doc['scenario']}  [omega = {doc['omega']:.6g} rad/s, scenario lengths in {doc['length_unit']}]", file=out)
     print(f"\n{'':28} {'RPOP glideslope':>16} {'optimal':>16}", file=out)
-    print(f"{'duration [s]':28} {r['duration']:16.2f} {o['duration']:16.2f}", file=out)
-    print(f"{'total dv [m/s]':28} {r['total_dv']:16.5f} {o['total_dv']:16.5f}", file=out)
+    print(f"{'duration [s]':28} {fixed(r['duration'], 2, 16)} {fixed(o['duration'], 2, 16)}", file=out)
+    print(f"{'total dv [m/s]':28} {fixed(r['total_dv'], 5, 16)} {fixed(o['total_dv'], 5, 16)}", file=out)
     print(f"{'integral u^T u dt [m2/s3]':28} {r['integrated_u2']:16.5e} {o['integrated_u2']:16.5e}", file=out)
-    print(f"{'initial impulse [m/s]':28} {r['initial_impulse']:16.5f} {'-':>16}", file=out)
-    print(f"\ndv of the optimal law relative to RPOP: {-100 * doc['dv_saving_of_optimal']:+.2f} %", file=out)
+    print(f"{'initial impulse [m/s]':28} {fixed(r['initial_impulse'], 5, 16)} {'-':>16}", file=out)
+    # The same number and sign as the JSON's dv_saving_of_optimal (positive: the optimal law uses less).
+    print(f"\ndv saving of the optimal law over RPOP: {100 * doc['dv_saving_of_optimal']:+.2f} %"
+          " ((dv_RPOP - dv_optimal) / dv_RPOP)", file=out)
     print(
         f"\nQP, N = {q['n']} ({q['solver']}, {q['status']}): J_N = {q['objective']:.10e}  "
         f"J* = {q['closed_form_objective']:.10e}  (J_N - J*)/J* = {q['relative_error']:.3e}  [J = 1/2 int u^T u dt, m2/s3]",
@@ -122,15 +164,16 @@ def _print_table(doc: dict, out=None) -> None:
 
 
 def _print_simulation(sims: dict, out=None) -> None:
+    from .._format import fixed
     out = sys.stdout if out is None else out
     r, o = sims["rpop"], sims["optimal"]
     print("\nclosed loop in two-body dynamics (perfect navigation):", file=out)
     print(f"{'':28} {'RPOP glideslope':>16} {'optimal':>16}", file=out)
     print(f"{'guidance calls':28} {r['guidance_calls']:16d} {o['guidance_calls']:16d}", file=out)
-    print(f"{'total dv [m/s]':28} {r['total_dv']:16.5f} {o['total_dv']:16.5f}", file=out)
+    print(f"{'total dv [m/s]':28} {fixed(r['total_dv'], 5, 16)} {fixed(o['total_dv'], 5, 16)}", file=out)
     print(f"{'integral u^T u dt [m2/s3]':28} {r['integrated_u2']:16.5e} {o['integrated_u2']:16.5e}", file=out)
-    print(f"{'final range [m]':28} {r['final_range']:16.4f} {o['final_range']:16.4f}", file=out)
-    print(f"{'final range rate [m/s]':28} {r['final_range_rate']:16.5f} {o['final_range_rate']:16.5f}", file=out)
+    print(f"{'final range [m]':28} {fixed(r['final_range'], 4, 16)} {fixed(o['final_range'], 4, 16)}", file=out)
+    print(f"{'final range rate [m/s]':28} {fixed(r['final_range_rate'], 5, 16)} {fixed(o['final_range_rate'], 5, 16)}", file=out)
 
 
 def _print_monte_carlo(mcs: dict, out=None) -> None:
@@ -171,6 +214,13 @@ def run(args: argparse.Namespace) -> int:
     problem = sc.extensions.get("glideslope")
     if problem is None:
         raise ScenarioError("the scenario has no [glideslope] table", field="glideslope", source=str(args.problem))
+    if problem.eccentricity > 0.0:  # refused before any work
+        for flag, given, why in (("--simulate", args.simulate, "the closed-loop laws are Clohessy–Wiltshire results"),
+                                 ("--plot", args.plot, "the glideslope figure draws the CW laws"),
+                                 ("--solver", args.solver, "the eccentric-target QP is solved through its KKT system")):
+            if given:
+                raise ScenarioError(f"{flag} is not available for an eccentric target (e = {problem.eccentricity:g}):"
+                                    f" {why}; drop {flag}", field=flag, source=str(args.problem))
     with _common.options_named({"qp_steps": "--steps" if args.steps is not None else "glideslope.qp_steps"}):
         doc = report(problem, solver=args.solver, steps=args.steps, name=sc.name)
     sims = None

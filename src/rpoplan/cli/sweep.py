@@ -73,7 +73,10 @@ def configure(parser) -> None:
                         help="also run the linear covariance analysis and print it beside the Monte Carlo, each"
                              " figure with its sampling interval; exit 1 when one disagrees")
     parser.add_argument("--json", action="store_true", help="print the statistics as JSON")
-    parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    parser.add_argument("--html", metavar="FILE", help="write an interactive viewer of the plan and the Δv"
+                        " distributions (.html; needs plotly)")
+    parser.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (no table, no progress"
+                        " bar); --json still prints the JSON")
 
 
 def _load_covariance(path: str):
@@ -164,7 +167,9 @@ def _fraction(text: str) -> float:
 
 
 def _f(v: float) -> str:
-    return f"{v:10.4f}" if math.isfinite(v) else f"{'-':>10}"
+    from .._format import fixed
+
+    return fixed(v, 4, 10) if math.isfinite(v) else f"{'-':>10}"
 
 
 def print_result(res, out=None, n_failures: int = 10) -> None:
@@ -224,6 +229,11 @@ def run(args) -> int:
 
             flag = "--plot"
             check_output_path(args.plot, FIGURE_FORMATS, "a figure")
+        if args.html:
+            from ..plotting import check_html_path
+
+            flag = "--html"
+            check_html_path(args.html)
         if args.save:
             from ..sweep._save import check_save_path
 
@@ -272,7 +282,7 @@ def run(args) -> int:
         raise
     except SweepError as exc:
         if exc.result is not None:  # the statistics of what was done, then the one-line error
-            _report(exc.result, args)
+            _report(exc.result, args, always=True)
         raise
     except Stop as exc:  # a signal before the first sample: nothing to report
         print(f"rpoplan: stopped by {exc.reason} before the first sample", file=sys.stderr)
@@ -280,8 +290,14 @@ def run(args) -> int:
     _report(res, args)
     if args.plot:
         res.plot(args.plot)
-        if not args.json:
-            print(f"histograms written to {args.plot}")
+        if not (args.quiet or args.json):
+            print(f"histograms written to {args.plot}", file=sys.stderr)
+    if args.html:
+        from ..plotting import write_html
+
+        write_html(res, args.html, scenario=sc)
+        if not (args.quiet or args.json):
+            print(f"viewer written to {args.html}", file=sys.stderr)
     if not res.complete:
         print(f"rpoplan: stopped by {res.stop_reason} after {res.n_done} of {res.n_requested} samples",
               file=sys.stderr)
@@ -289,10 +305,10 @@ def run(args) -> int:
     return 0
 
 
-def _report(res, args) -> None:
+def _report(res, args, always: bool = False) -> None:
     if args.json:
         print(json.dumps(res.to_dict(), indent=2, allow_nan=False))
-    else:
+    elif always or not args.quiet or not res.complete:  # a failed or stopped sweep always shows what it did
         print_result(res, n_failures=args.failures)
     for w in res.warnings:
         _warn(w)

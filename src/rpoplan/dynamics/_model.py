@@ -11,12 +11,22 @@ asks which model it holds.  A model provides:
 * :meth:`accel_rows` — the linearised acceleration of a coasting state at an
   epoch, ``s̈ = R(t) s`` with R (3, 6) (the PVA rows of Dannemiller eq. 10);
 * :meth:`rate` and :meth:`radius` — the target's orbital rate θ̇(t) (rad/s) and
-  radius (m) at an epoch, and :meth:`true_anomaly`;
+  radius (m) at an epoch, :meth:`true_anomaly` and its inverse
+  :meth:`epoch_of_anomaly`, and :meth:`after_degrees` (an event offset in
+  degrees of true anomaly);
+* :meth:`local_rate` — the largest natural rate of the linearised coasting
+  dynamics at an epoch, max(θ̇, √(μ/r³)) (ω for CW): the rate that the
+  interpolation bounds between samples use (path constraints, the primer
+  vector's Lawden bound);
+* :meth:`phase_span` and :meth:`sample` — the phase Ψ = ∫ local_rate dt between
+  two epochs and epochs equally spaced in it (for CW, ω Δt and equal time
+  steps), so that sampling "k per revolution" resolves a perigee pass;
 * :attr:`mean_motion` — n, the rate scale of the physical conditioning check
-  (:mod:`rpoplan.assembly._conditioning`) and of time sampling.
+  (:mod:`rpoplan.assembly._conditioning`).
 
 Models are frozen dataclasses, hashable by value (they key memoised
-transition matrices).  Clohessy–Wiltshire is :class:`CWModel`.
+transition matrices).  Clohessy–Wiltshire is :class:`CWModel`,
+Yamanaka–Ankersen :class:`rpoplan.dynamics.YAModel`.
 """
 
 from __future__ import annotations
@@ -29,7 +39,13 @@ import numpy as np
 
 from ._cw import check_mean_motion, cw_stm, pva
 
-__all__ = ["RelativeModel", "CWModel", "as_model"]
+__all__ = ["RelativeModel", "CWModel", "as_model", "DYNAMICS"]
+
+#: The models' names, as in a scenario's ``[target] dynamics`` and in ``--json``.
+DYNAMICS = ("cw", "yamanaka-ankersen")
+
+#: Largest number of doubles in one block of :meth:`RelativeModel.superpose` (≈ 32 MB).
+BLOCK_ELEMENTS = 4_000_000
 
 
 class RelativeModel(abc.ABC):
@@ -74,8 +90,64 @@ class RelativeModel(abc.ABC):
 
     @abc.abstractmethod
     def true_anomaly(self, t):
-        """The target's true anomaly at epoch t, rad (for a circular orbit: its argument of latitude
-        measured from the model's reference epoch)."""
+        """The target's true anomaly at epoch t, rad, continuous over revolutions (for a circular orbit:
+        its argument of latitude measured from the model's reference epoch)."""
+
+    @abc.abstractmethod
+    def epoch_of_anomaly(self, theta):
+        """The epoch at which the (continuous) true anomaly is ``theta``: the inverse of :meth:`true_anomaly`."""
+
+    @abc.abstractmethod
+    def after_degrees(self, t: float, degrees: float) -> float:
+        """The epoch at which the target's true anomaly has advanced by ``degrees`` from its value at ``t``."""
+
+    @abc.abstractmethod
+    def local_rate(self, t):
+        """max(θ̇, √(μ/r³)) at epoch t, rad/s (broadcasts): the fastest natural rate of the coasting motion."""
+
+    @abc.abstractmethod
+    def phase_span(self, t_a: float, t_b: float) -> float:
+        """Ψ(t_b) − Ψ(t_a), rad, with dΨ = :meth:`local_rate` dt (ω (t_b − t_a) for CW)."""
+
+    @abc.abstractmethod
+    def sample(self, t_a: float, t_b: float, n: int) -> np.ndarray:
+        """``n`` epochs from t_a to t_b (both included, increasing) equally spaced in the phase Ψ."""
+
+    def prepare(self, epochs) -> None:
+        """A hint that transition matrices between these epochs will be asked for (a model may precompute);
+        the default does nothing."""
+
+    def superpose(self, times, burn_times, burn_dvs, out=None) -> np.ndarray:
+        """Σ_{t_k ≤ t} Φ(t, t_k)[:, 3:6] Δv_k at each of ``times``: what the impulses add to the state, (m, 6).
+
+        The superposition of Dannemiller eq. (1) (post-burn convention: a burn at t counts at t).  This
+        default evaluates every (time, burn) pair, in blocks of at most :data:`BLOCK_ELEMENTS` doubles; a
+        model may sum it faster (Yamanaka–Ankersen: cumulative sums over its fundamental matrix).
+
+        Parameters
+        ----------
+        times : ndarray, shape (m,)
+        burn_times : ndarray, shape (b,)
+        burn_dvs : ndarray, shape (b, 3)
+        out : ndarray, shape (m, 6), optional
+            Added to in place (e.g. the coasted initial state).
+
+        Returns
+        -------
+        ndarray, shape (m, 6)
+            ``out`` when given.
+        """
+        times = np.asarray(times, dtype=float)
+        bt = np.asarray(burn_times, dtype=float).reshape(-1)
+        dv = np.asarray(burn_dvs, dtype=float).reshape(-1, 3)
+        out = np.zeros((times.size, 6)) if out is None else out
+        block = max(1, BLOCK_ELEMENTS // max(1, 18 * times.size))
+        for j in range(0, bt.size, block):
+            tb, dvb = bt[j : j + block], dv[j : j + block]
+            after = times[:, None] >= tb[None, :]
+            cols = self.stm(times[:, None], np.where(after, tb[None, :], times[:, None]))[..., :, 3:6]  # (m, b, 6, 3)
+            out += np.einsum("mbij,bj,mb->mi", cols, dvb, after)
+        return out
 
 
 @dataclass(frozen=True)
@@ -121,6 +193,21 @@ class CWModel(RelativeModel):
 
     def true_anomaly(self, t):
         return self.omega * (np.asarray(t, dtype=float) - self.t_ref)
+
+    def epoch_of_anomaly(self, theta):
+        return self.t_ref + np.asarray(theta, dtype=float) / self.omega
+
+    def after_degrees(self, t: float, degrees: float) -> float:
+        return t + degrees * (self.period / 360.0)
+
+    def local_rate(self, t):
+        return self.rate(t)
+
+    def phase_span(self, t_a: float, t_b: float) -> float:
+        return self.omega * (t_b - t_a)
+
+    def sample(self, t_a: float, t_b: float, n: int) -> np.ndarray:
+        return np.linspace(t_a, t_b, n)
 
 
 def as_model(model_or_omega) -> RelativeModel:

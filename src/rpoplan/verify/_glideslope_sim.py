@@ -130,6 +130,11 @@ class SimulationResult:
     truth: TruthModel = field(repr=False)
     info: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        return (f"<SimulationResult {self.law}: {len(self.times) - 1} guidance calls, total Δv {self.total_dv:.5g} m/s,"
+                f" final range {self.final_range:.4g} m>")
+
+    @property
     def ranges(self) -> np.ndarray:
         """Docking-port range along the approach line at ``times``, m: (r_ccg − offset) · e_r (eq. 4–6)."""
         th = self.problem.theta
@@ -162,6 +167,12 @@ def _problem_and_orbit(scenario):
             " GlideslopeProblem",
             field="glideslope",
         )
+    if scenario.target.eccentricity > 0.0:
+        raise ScenarioError(
+            f"the glideslope laws (RPOP and the optimal law of Zanetti & Clark) are Clohessy–Wiltshire results and"
+            f" fly a circular target; this target's eccentricity is {scenario.target.eccentricity:g} — the"
+            " discretised QP with its Yamanaka–Ankersen dynamics is the answer there (rpoplan glideslope without"
+            " --simulate)", field="target.eccentricity")
     return ext["glideslope"], CircularOrbit.from_target(scenario.target)
 
 

@@ -1,4 +1,4 @@
-"""Verification of a CW plan in the two-body truth model."""
+"""Verification of a linear plan (CW or Yamanaka–Ankersen) in the two-body truth model."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ..exact import solve_exact
 from ..plans import BurnResult, Plan
-from ..scenario import ACCEL_KEYS, ANGLE_KEYS, STATE_KEYS, Scenario, load_scenario, wrap_angle
+from ..scenario import ACCEL_KEYS, ANGLE_KEYS, STATE_KEYS, Scenario, constraint_unit, load_scenario, wrap_angle
 from .._units import LENGTH_UNITS
 from ..dynamics import propagate
 from ._frames import relative_acceleration
@@ -20,30 +20,8 @@ from ._truth import TruthModel
 __all__ = ["ACCELERATIONS", "Miss", "VerificationResult", "verify", "constraint_units", "row_tolerances"]
 
 
-def constraint_units(key: str, length_unit: str) -> str:
-    """Unit of a constraint quantity: ``ft``, ``ft/s``, ``ft/s^2``, ``rad`` or ``deg``.
-
-    Parameters
-    ----------
-    key : str
-        A constraint key (:data:`rpoplan.scenario.CONSTRAINT_KEYS`).
-    length_unit : str
-        The scenario's length unit.
-
-    Returns
-    -------
-    unit : str
-        ``length_unit`` for x, y, z; ``length_unit + "/s"`` for velocities,
-        ``+ "/s^2"`` for accelerations; ``deg`` for ``elevation_deg``, ``rad``
-        for any other key.
-    """
-    if key in STATE_KEYS[:3]:
-        return length_unit
-    if key in STATE_KEYS[3:]:
-        return f"{length_unit}/s"
-    if key in ACCEL_KEYS:
-        return f"{length_unit}/s^2"
-    return "deg" if key == "elevation_deg" else "rad"
+#: The unit of a constraint quantity (the scenario layer's definition, under the name this module exported).
+constraint_units = constraint_unit
 
 
 def row_tolerances(scenario: Scenario, tol: float) -> np.ndarray:
@@ -132,6 +110,11 @@ class VerificationResult:
     final_state_cw: np.ndarray
     info: dict[str, Any] = field(default_factory=dict)
 
+    def __repr__(self) -> str:
+        u = self.length_unit
+        return (f"<VerificationResult {self.scenario.name!r}: {self.truth.frame} frame, {len(self.misses)} constraints,"
+                f" terminal position error {float(np.linalg.norm(self.terminal_error[:3])):.4g} {u}>")
+
     @property
     def scenario(self) -> Scenario:
         return self.plan.scenario
@@ -181,6 +164,7 @@ class VerificationResult:
         u = self.length_unit
         return {
             "length_unit": u,
+            "dynamics": self.scenario.model.name,
             "frame": self.truth.frame,
             "burns": [
                 {"name": b.name, "time": b.time, "dv": [float(v) for v in b.dv], "magnitude": b.magnitude}
@@ -221,6 +205,12 @@ def _truth_for(scenario: Scenario, truth: TruthModel | None, frame: str) -> Trut
             f" {scenario.omega:.9g} rad/s; build it with TruthModel.from_scenario(scenario)",
             field="truth",
         )
+    if abs(truth.eccentricity - scenario.target.eccentricity) > 1e-12:
+        raise ScenarioError(
+            f"the truth model's target eccentricity {truth.eccentricity:.9g} differs from the scenario's"
+            f" {scenario.target.eccentricity:.9g}; build it with TruthModel.from_scenario(scenario)",
+            field="truth",
+        )
     return truth
 
 
@@ -258,7 +248,7 @@ def _values(scenario: Scenario, truth: TruthModel, states: np.ndarray, accelerat
         k = LENGTH_UNITS[scenario.length_unit]
         for i, c in enumerate(scenario.constraints):
             if c.key in ACCEL_KEYS:
-                a = relative_acceleration(truth.orbit, states[i] * k, truth.frame) / k
+                a = relative_acceleration(truth.orbit, states[i] * k, truth.frame, t=c.time) / k
                 vals[i] = a[ACCEL_KEYS.index(c.key)]
     return vals
 
