@@ -18,10 +18,15 @@ RUNS = {
               ["solve", P + "dannemiller-overactuated-bounded.toml", "--method", "min-fuel"]],
     "verify": [["verify", P + "dannemiller-numerical-example.toml"]],
     "verify-iterate": [["verify", P + "dannemiller-numerical-example.toml", "--iterate"]],
-    "glideslope": [["glideslope", P + "glideslope-rbar-cygnus.toml", "--steps", "100", "--simulate"]],
+    "glideslope": [["glideslope", P + "glideslope-rbar-cygnus.toml", "--steps", "100", "--simulate"],
+                   ["glideslope", P + "glideslope-vbar-dispersed.toml", "--steps", "100", "--monte-carlo", "20"]],
     "glideslope-eccentric": [["glideslope", str(ROOT / "tests" / "data" / "glideslope-eccentric.toml"), "--steps", "100"]],
     "compare": [["compare", P + "dannemiller-numerical-example.toml", "--solver", "CLARABEL", "--solver", "ECOS"]],
-    "sweep": [["sweep", P + "dannemiller-dispersed.toml", "-n", "300"]],
+    "sweep": [["sweep", P + "dannemiller-dispersed.toml", "-n", "300"],
+              ["sweep", P + "dannemiller-lincov.toml", "-n", "300"]],
+    "sweep-compare-linear": [["sweep", P + "dannemiller-lincov.toml", "-n", "2000", "--compare-linear"]],
+    "covariance": [["covariance", P + "dannemiller-lincov.toml", "--grid", "5"],
+                   ["covariance", P + "dannemiller-lincov.toml", "--guidance", "open-loop"]],
 }
 
 

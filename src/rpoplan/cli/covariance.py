@@ -41,7 +41,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="with --json: the true-state covariance at N epochs from t0 to the last burn")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the dispersion figure (.png, .svg or .pdf)")
-    p.add_argument("--quiet", action="store_true", help="no notes on stderr")
+    p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
 
 
 def _grid(text: str) -> int:
@@ -162,7 +162,7 @@ def run(args) -> int:
 
             grid = np.linspace(sc.t0, float(res.burn_times[-1]), args.grid)
         print_json(res.to_dict(grid=grid))
-    else:
+    elif not args.quiet:
         print_lincov(res, disp)
     if args.plot:
         from ..plotting import plot_lincov
