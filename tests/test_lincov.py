@@ -504,3 +504,69 @@ def test_cli_covariance_errors_are_one_line(capsys, tmp_path):
     assert main(["covariance", str(LINCOV), "--plot", str(tmp_path / "x.gif")]) == 2
     err = capsys.readouterr().err
     assert "--plot" in err and err.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- an eccentric target (Yamanaka–Ankersen)
+ECCENTRIC = ("eccentric-leo-numerical-example.toml", "eccentric-gto.toml")
+
+
+def _eccentric_dict(name: str) -> dict:
+    import tomllib
+
+    return tomllib.loads((PROBLEMS / name).read_text())
+
+
+@pytest.mark.parametrize("name", ECCENTRIC)
+@pytest.mark.parametrize("guidance", ["closed-loop", "open-loop"])
+def test_pure_initial_dispersion_on_an_eccentric_target_is_g_p_gt(name, guidance):
+    # G by central differences of the exact solve itself (solve_exact on the scenario with s0 ± h e_j: the
+    # plan is linear in s0, so the differences are exact but for rounding) — neither the gains nor the
+    # factor recursion; LinCov's stacked Δv covariance must be G P Gᵀ.  Closed loop re-targets from the
+    # true state here (no navigation error), which for a linear plan is the first plan again.
+    from rpoplan.exact import solve_exact
+
+    d = _eccentric_dict(name)
+    sc = rpoplan.Scenario.from_dict(d)
+    assert sc.model.name == "yamanaka-ankersen"
+    s0 = np.array(d["initial"]["state"], dtype=float)
+    h = np.maximum(np.abs(s0) * 1e-3, [10.0] * 3 + [0.01] * 3)  # ft or m, and per second
+
+    def dv(state):
+        dd = json.loads(json.dumps(d))
+        dd["initial"]["state"] = [float(v) for v in state]
+        return np.concatenate([b.dv for b in solve_exact(rpoplan.Scenario.from_dict(dd)).burns])
+
+    G = np.column_stack([(dv(s0 + h[j] * np.eye(6)[j]) - dv(s0 - h[j] * np.eye(6)[j])) / (2 * h[j])
+                         for j in range(6)])
+    sig = 0.01 * h
+    C = np.diag(sig**2)
+    C[0, 3] = C[3, 0] = 0.3 * sig[0] * sig[3]
+    d["dispersion"] = {"covariance": C.tolist()}
+    res = linear_covariance(rpoplan.Scenario.from_dict(d), guidance=guidance)
+    ref = G @ C @ G.T
+    # 1e-10 of each entry's scale √(Σ_ii Σ_jj) plus 1e-12 of ‖Σ‖: the differences' rounding leaves ~2e-13
+    # of ‖Σ‖ (measured) on the components the initial state hardly moves.  CW in place of YA misses by
+    # ~1e-3 at e = 0.001.
+    scale = np.sqrt(np.outer(np.diag(ref), np.diag(ref)))
+    norm = np.linalg.norm(ref, 2)
+    err = np.abs(res.dv_joint_covariance - ref)
+    assert np.all(err <= 1e-10 * scale + 1e-12 * norm), (err / (scale + 1e-2 * norm)).max()
+
+
+def test_lincov_agrees_with_monte_carlo_on_an_eccentric_target():
+    # The bundled scenario's three error sources on the e = 0.001 target, closed loop, 10⁵ samples:
+    # every figure within its interval at a family-wise false-alarm rate of 1e-3 (fixed seed).
+    d = _eccentric_dict("eccentric-leo-numerical-example.toml")
+    import tomllib
+
+    d["dispersion"] = tomllib.loads(LINCOV.read_text())["dispersion"]
+    sc = rpoplan.Scenario.from_dict(d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        c = compare_linear(sc, samples=100_000, seed=11)
+    assert c.lincov.guidance == "closed-loop" and c.samples == 100_000
+    assert sum(r.group == "covariance" for r in c.rows) == 31 * 32 // 2
+    assert c.agree, [r.label for r in c.disagreements]
+    # The eccentric target changes the answer: the circular scenario's LinCov is not this one.
+    circ = linear_covariance(rpoplan.load_scenario(LINCOV))
+    assert np.abs(circ.dv_covariance - c.lincov.dv_covariance).max() > 1e-6 * np.abs(circ.dv_covariance).max()
