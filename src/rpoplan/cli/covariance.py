@@ -169,7 +169,7 @@ def run(args) -> int:
 
         plot_lincov(res, args.plot)
         if not args.json and not args.quiet:
-            print(f"figure written to {args.plot}")
+            print(f"figure written to {args.plot}", file=sys.stderr)
     for w in res.warnings:
         warnings.warn(w, LinCovWarning, stacklevel=1)
     return 0

@@ -322,10 +322,10 @@ def _compare(sc, disp, args) -> int:
     from ..lincov import LinCovWarning
     from ..sweep import CrossCheckWarning, SweepError, SweepWarning, compare_linear
 
-    if args.method != "exact" or args.save or args.plot:
-        what = "--method " + args.method if args.method != "exact" else ("--save" if args.save else "--plot")
+    if args.method != "exact" or args.save or args.html:
+        what = "--method " + args.method if args.method != "exact" else ("--save" if args.save else "--html")
         raise ScenarioError(f"--compare-linear compares with the exact method's guided Monte Carlo and writes no"
-                            f" files; drop {what}", field="--compare-linear")
+                            f" samples or viewer (--plot draws the comparison); drop {what}", field="--compare-linear")
     try:
         with warnings.catch_warnings():
             for w in (SweepWarning, LinCovWarning, CrossCheckWarning):
@@ -345,8 +345,14 @@ def _compare(sc, disp, args) -> int:
     res = cmp.sweep
     if args.json:
         print(json.dumps({"sweep": res.to_dict(), "comparison": cmp.to_dict()}, indent=2, allow_nan=False))
-    else:
+    elif not args.quiet:
         print_comparison(cmp)
+    if args.plot:
+        from ..plotting import plot_linear_comparison
+
+        plot_linear_comparison(cmp, args.plot)
+        if not (args.quiet or args.json):
+            print(f"comparison figure written to {args.plot}", file=sys.stderr)
     for w in (*cmp.lincov.warnings, *res.warnings):
         _warn(w)
     if not cmp.agree:

@@ -10,7 +10,8 @@ Without a display the Agg back-end is selected.
 
 One module per figure kind: ``_plan`` (plans, the primer vector),
 ``_verify`` (truth model against CW), ``_glideslope``, ``_compare``
-(back-ends), ``_sweep`` (dispersion histograms), ``_html`` (the
+(back-ends), ``_sweep`` (dispersion histograms), ``_lincov`` (LinCov
+ellipses, Δv densities against the Monte Carlo, arrival scatter), ``_html`` (the
 self-contained interactive viewer, with plotly), ``_common`` (files, the
 back-end, label placement).
 """
@@ -26,6 +27,7 @@ from ._common import (
 from ._compare import plot_comparison
 from ._glideslope import plot_glideslope
 from ._html import HTML_FORMATS, check_html_path, viewer_figure, write_html
+from ._lincov import plot_arrival_scatter, plot_dv_densities, plot_lincov, plot_linear_comparison
 from ._plan import draw_dv_bars, draw_orbital_plane, draw_time_history, plot_plan, plot_primer
 from ._sweep import plot_sweep
 from ._verify import plot_verification
@@ -37,6 +39,10 @@ __all__ = [
     "plot_verification",
     "plot_comparison",
     "plot_sweep",
+    "plot_lincov",
+    "plot_dv_densities",
+    "plot_arrival_scatter",
+    "plot_linear_comparison",
     "draw_orbital_plane",
     "draw_time_history",
     "draw_dv_bars",
