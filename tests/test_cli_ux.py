@@ -32,6 +32,7 @@ QUIET_RUNS = {
     "glideslope": [RBAR, "--steps", "100"],
     "compare": [NUMEX, "--solver", "CLARABEL"],
     "sweep": [str(PROBLEMS / "dannemiller-dispersed.toml"), "-n", "300"],
+    "covariance": [str(PROBLEMS / "dannemiller-lincov.toml")],
 }
 
 

@@ -570,3 +570,65 @@ def test_lincov_agrees_with_monte_carlo_on_an_eccentric_target():
     # The eccentric target changes the answer: the circular scenario's LinCov is not this one.
     circ = linear_covariance(rpoplan.load_scenario(LINCOV))
     assert np.abs(circ.dv_covariance - c.lincov.dv_covariance).max() > 1e-6 * np.abs(circ.dv_covariance).max()
+
+
+# --------------------------------------------------------------------------- figures
+def test_ellipse_points_lie_on_the_k_sigma_contour():
+    from rpoplan.plotting._lincov import ellipse_points
+
+    P = np.array([[4.0, 1.5], [1.5, 1.0]])
+    e = ellipse_points([1.0, -2.0], P, 3.0) - [1.0, -2.0]
+    np.testing.assert_allclose(np.einsum("ni,ij,nj->n", e, np.linalg.inv(P), e), 9.0, rtol=1e-12)
+    seg = ellipse_points([0, 0], np.diag([1.0, 0.0]), 2.0)  # singular: a segment on the x axis
+    assert np.all(seg[:, 1] == 0) and np.isclose(np.abs(seg[:, 0]).max(), 2.0)
+
+
+def test_lincov_figures_are_readable_and_show_the_analysis(tmp_path):
+    from _readability import check_readable
+
+    from rpoplan import plotting
+    from rpoplan.plotting._lincov import arrival_samples, dv_density_curves, event_ellipses
+
+    plt = plotting._common.pyplot()
+    sc = rpoplan.load_scenario(LINCOV)
+    res = linear_covariance(sc)
+    fig = plotting.plot_lincov(res)
+    check_readable(fig)
+    ells = event_ellipses(res)
+    assert [e.name for e in ells] == [*res.burn_names, "arrival"]
+    assert len([a for a in fig.axes if a.get_visible()]) == 1 + len(ells)
+    np.testing.assert_allclose(ells[-1].sigma, np.sqrt(np.diag(res.arrival_covariance)[[0, 2]]), rtol=1e-12)
+    plt.close(fig)
+    c = compare_linear(sc, samples=20_000, seed=3)
+    fig = plotting.plot_linear_comparison(c)
+    check_readable(fig)
+    plt.close(fig)
+    # The density drawn integrates to the LinCov probability of its range (cdf difference).
+    r, pdf = dv_density_curves(res, 3, 2.0, 7.0, n=2001)
+    cdf, _ = res.magnitude_distribution(3).cdf(np.array([2.0, 7.0]))
+    assert abs(np.trapezoid(pdf, r) - (cdf[1] - cdf[0])) < 1e-5
+    # The arrival samples are the guided Monte Carlo's: their covariance matches LinCov's arrival covariance
+    # (each variance within 5 standard errors, 16 384 samples: false-alarm rate < 4e-6 over the six).
+    S = arrival_samples(sc, sc.extensions["dispersion"], 16384)
+    d = S - S.mean(axis=0)
+    var = (d * d).mean(axis=0)
+    se = np.sqrt(((d * d - var) ** 2).mean(axis=0) / len(S))
+    assert np.all(np.abs(var - np.diag(res.arrival_covariance)) <= 5 * se)
+    sub = plt.figure(figsize=(16, 7), layout="constrained").subfigures(1, 1)
+    assert plotting.plot_lincov(res, fig=sub) is sub
+    plt.close("all")
+
+
+def test_cli_plots_of_covariance_and_compare_linear(tmp_path, capsys):
+    out = tmp_path / "cov.png"
+    assert main(["covariance", str(LINCOV), "--plot", str(out), "-q"]) == 0
+    cap = capsys.readouterr()
+    assert out.stat().st_size > 50_000 and cap.out == "" and cap.err == ""
+    out2 = tmp_path / "cmp.svg"
+    assert main(["sweep", str(LINCOV), "-n", "5000", "--compare-linear", "--plot", str(out2), "-q"]) == 0
+    assert out2.stat().st_size > 50_000
+    capsys.readouterr()
+    # A bad name is refused before any work, naming the option.
+    assert main(["sweep", str(LINCOV), "-n", "5000", "--compare-linear", "--plot", str(tmp_path / "x.gif")]) == 2
+    err = capsys.readouterr().err
+    assert "--plot" in err and err.count("\n") == 1
