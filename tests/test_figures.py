@@ -204,3 +204,33 @@ def test_a_dense_grid_plan_stays_readable():
     check_readable(fig)
     assert {"DV0", "DVf"} <= {t.get_text() for t in fig.axes[0].texts}
     plotting._common.pyplot().close(fig)
+
+
+@pytest.mark.parametrize("problem, ecc", [("eccentric-gto", True), ("dannemiller-numerical-example", False)])
+def test_figures_name_the_plans_model_and_show_the_true_anomaly_on_eccentric_targets(problem, ecc):
+    from rpoplan import verify
+
+    plan = rpoplan.solve(PROBLEMS / f"{problem}.toml")
+    lin = "YA" if ecc else "CW"
+    for fig in (plotting.plot_plan(plan, n=200), plotting.plot_verification(verify.verify(plan), n=200)):
+        check_readable(fig)
+        fig.draw_without_rendering()
+        labels = [a.get_xlabel() for a in fig.findobj(lambda o: hasattr(o, "get_xlabel"))]
+        assert any("true anomaly" in s for s in labels) == ecc
+        legends = [t.get_text() for a in fig.axes if a.get_legend() for t in a.get_legend().get_texts()]
+        assert any(t.startswith(f"{lin} ") for t in legends) and not any(
+            t.startswith("CW " if ecc else "YA ") for t in legends), legends
+        if ecc:  # the anomaly scale is the target's: at each burn, θ from Kepler's equation solved here
+            sec = [a for a in fig.findobj(lambda o: hasattr(o, "get_xlabel") and "true anomaly" in o.get_xlabel())][0]
+            tgt = plan.scenario.target
+            e, n = tgt.eccentricity, tgt.omega
+            th0 = np.radians(-100.0)  # the file's true_anomaly_deg at t0
+            E0 = 2 * np.arctan(np.sqrt((1 - e) / (1 + e)) * np.tan(th0 / 2))
+            for b in plan.burns:
+                M = E0 - e * np.sin(E0) + n * (b.time - plan.scenario.t0)
+                E = M
+                for _ in range(60):
+                    E -= (E - e * np.sin(E) - M) / (1 - e * np.cos(E))
+                th = 2 * np.arctan(np.sqrt((1 + e) / (1 - e)) * np.tan(E / 2))
+                assert float(sec._functions[0](b.time)) == pytest.approx(np.degrees(th), abs=1e-6)
+        plotting._common.pyplot().close(fig)

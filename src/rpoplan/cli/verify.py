@@ -129,7 +129,7 @@ def run(args) -> int:
     if args.quiet:
         return 0
     u = sc.length_unit
-    lin = {"cw": "CW", "yamanaka-ankersen": "YA"}.get(sc.model.name, sc.model.name)  # the plan's linear model
+    lin = sc.model.label or sc.model.name  # the plan's linear model
     ecc = f", e = {sc.target.eccentricity:g}" if sc.target.eccentricity else ""
     print(f"{sc.name}  [two-body truth model{ecc}, {args.frame} frame, μ = {sc.target.mu:.10g} m³/s²]", file=out)
     _burn_table(f"{lin} plan ({'exact MM_CW_TGT' if args.method == 'exact' else args.method})", cw.burns, u, out)

@@ -53,6 +53,8 @@ class RelativeModel(abc.ABC):
 
     #: Short name, as in a scenario's ``[target] dynamics`` and in ``--json`` (``"cw"``, …).
     name: str = ""
+    #: Short name for labels in tables and figures ("CW", "YA").
+    label: str = ""
 
     @property
     @abc.abstractmethod
@@ -171,6 +173,7 @@ class CWModel(RelativeModel):
     orbit_radius: float = math.nan
     t_ref: float = 0.0
     name = "cw"
+    label = "CW"
 
     def __post_init__(self):
         object.__setattr__(self, "omega", check_mean_motion(self.omega))

@@ -281,6 +281,7 @@ class YAModel(RelativeModel):
     theta_ref: float = 0.0
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False, hash=False)
     name = "yamanaka-ankersen"
+    label = "YA"
 
     def __post_init__(self):
         object.__setattr__(self, "a", _positive(self.a, "target.semi_major_axis", "m"))

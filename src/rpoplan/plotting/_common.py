@@ -221,6 +221,22 @@ def _Decimals(scale: float):
     return _decimals_formatter()(scale)
 
 
+def anomaly_axis(ax, model) -> None:
+    """A second time scale under ``ax``'s time axis: the target's true anomaly θ(t) in degrees.
+
+    Drawn only for an eccentric target, where θ is not proportional to t and the burns' place on the orbit
+    (perigee, apogee) is what the reader wants; θ(t) is continuous over revolutions and invertible
+    (:meth:`RelativeModel.true_anomaly`, :meth:`RelativeModel.epoch_of_anomaly`).
+    """
+    if not getattr(model, "eccentricity", 0.0):
+        return
+    sec = ax.secondary_xaxis(
+        -0.32, functions=(lambda t: np.degrees(model.true_anomaly(t)),
+                          lambda th: model.epoch_of_anomaly(np.radians(th))))
+    sec.set_xlabel("target true anomaly θ [deg]", fontsize=8)
+    sec.tick_params(labelsize=8)
+
+
 def _overlaps(a, b, pad: float = 1.0) -> bool:
     return not (a.x1 + pad <= b.x0 or b.x1 + pad <= a.x0 or a.y1 + pad <= b.y0 or b.y1 + pad <= a.y0)
 

@@ -108,9 +108,10 @@ class TruthErrors:
 
 def truth_errors(result, n: int = 800) -> list[TruthErrors]:
     """One :class:`TruthErrors` per flown plan of a verification (the CW plan; and the corrected one)."""
-    runs = [("CW plan", result)]
+    lin = (result.cw if hasattr(result, "corrected") else result).plan.scenario.model.label
+    runs = [(f"{lin} plan", result)]
     if hasattr(result, "corrected"):
-        runs = [("CW plan", result.cw), ("corrected plan", result.corrected)]
+        runs = [(f"{lin} plan", result.cw), ("corrected plan", result.corrected)]
     design = runs[0][1].plan  # the CW design every run is measured against
     out = []
     for label, run in runs:

@@ -176,7 +176,7 @@ def _figure(result, kind, plan, n):
     c = plan_curves(plan, n=n)
     lower = kind in ("verification", "iteration", "sweep")
     if lower:
-        title2 = "truth − CW position error" if kind != "sweep" else "Δv distribution"
+        title2 = f"truth − {sc.model.label} position error" if kind != "sweep" else "Δv distribution"
         fig = make_subplots(rows=2, cols=1, specs=[[{"type": "scene"}], [{"type": "xy"}]], row_heights=[0.7, 0.3],
                             vertical_spacing=0.07, subplot_titles=("LVLH trajectory", title2))
     else:
@@ -184,7 +184,7 @@ def _figure(result, kind, plan, n):
     add = (lambda tr: fig.add_trace(tr, row=1, col=1)) if lower else fig.add_trace
 
     X, Y, Z = c.states[:, 0], c.states[:, 1], c.states[:, 2]
-    add(go.Scatter3d(x=X, y=Y, z=Z, mode="lines", line=dict(color="#1f77b4", width=4), name="CW trajectory",
+    add(go.Scatter3d(x=X, y=Y, z=Z, mode="lines", line=dict(color="#1f77b4", width=4), name=f"{sc.model.label} trajectory",
                      customdata=c.times, hovertemplate=_hover(u)))
     errs = truth_errors(result, n=n) if kind in ("verification", "iteration") else []
     for k, e in enumerate(errs):

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._common import check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis
+from ._common import anomaly_axis, check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis
 from ._data import is_planar, plan_curves, terminal_window
 
 __all__ = ["plot_plan", "plot_primer", "draw_orbital_plane", "draw_time_history", "draw_dv_bars", "draw_paths"]
@@ -41,7 +41,7 @@ def draw_orbital_plane(ax, plan, curves=None, *, truth=None, window=None, legend
     """
     c = curves or plan_curves(plan)
     u = plan.scenario.length_unit
-    ax.plot(c.states[:, 0], c.states[:, 2], color="C0", lw=1.4, label="CW trajectory")
+    ax.plot(c.states[:, 0], c.states[:, 2], color="C0", lw=1.4, label=f"{plan.scenario.model.label} trajectory")
     if truth is not None:
         ax.plot(truth.states[:, 0], truth.states[:, 2], color="C3", lw=1.0, ls="--", label="truth model")
     ax.plot(c.burn_states[:, 0], c.burn_states[:, 2], "o", color="C1", ms=6, label="burns", zorder=3)
@@ -126,20 +126,21 @@ def draw_time_history(ax, plan, curves=None, *, truth=None, planar=None):
     planar = is_planar(plan, c) if planar is None else planar
     if planar:
         rng = np.linalg.norm(c.states[:, :3], axis=1)
-        ax.plot(c.times, rng, color="C0", lw=1.2, label="CW range ρ = ‖r‖")
+        ax.plot(c.times, rng, color="C0", lw=1.2, label=f"{plan.scenario.model.label} range ρ = ‖r‖")
         if truth is not None:
             ax.plot(truth.times, np.linalg.norm(truth.states[:, :3], axis=1), color="C3", lw=1.0, ls="--",
                     label="truth range")
         ax.set_ylabel(f"range to the target ρ [{u}]")
         ax.set_title("range (the plan stays in the orbital plane: y ≡ 0)", fontsize=9)
     else:
-        ax.plot(c.times, c.states[:, 1], color="C0", lw=1.2, label="CW y")
+        ax.plot(c.times, c.states[:, 1], color="C0", lw=1.2, label=f"{plan.scenario.model.label} y")
         if truth is not None:
             ax.plot(truth.times, truth.states[:, 1], color="C3", lw=1.0, ls="--", label="truth y")
         ax.set_ylabel(f"out-of-plane y [{u}]")
     ax.set_xlabel("time [s]")
     ax.grid(True, alpha=0.3)
     burn_lines(ax, c.burns)
+    anomaly_axis(ax, plan.scenario.model)
     tidy_axis(ax)
     ax.legend(loc="best", fontsize=8)
     return ax

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._format import sig
-from ._common import check_figure_path, finish, target_figure, tidy_axis
+from ._common import anomaly_axis, check_figure_path, finish, target_figure, tidy_axis
 from ._data import arrival_window, plan_curves, truth_errors
 from ._plan import burn_lines, label_burns, thin_burn_names
 
@@ -47,7 +47,7 @@ def plot_verification(result, path=None, *, n: int = 800, fig=None):
     gs = fig.add_gridspec(2, 2, height_ratios=[1.3, 1], width_ratios=[1.5, 1])
     ax, az, ae = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
     for a in (ax, az):
-        a.plot(c.states[:, 0], c.states[:, 2], color="C0", lw=1.4, label="CW design")
+        a.plot(c.states[:, 0], c.states[:, 2], color="C0", lw=1.4, label=f"{plan.scenario.model.label} design")
         for k, e in enumerate(errs):
             a.plot(e.truth[:, 0], e.truth[:, 2], color=_RUN_COLORS[k], lw=1.0, ls="--", label=f"{e.label}, truth model")
         a.plot(c.burn_states[:, 0], c.burn_states[:, 2], "o", color="C1", ms=5, label="burns", zorder=3)
@@ -66,7 +66,7 @@ def plot_verification(result, path=None, *, n: int = 800, fig=None):
     for a in (ax, az):
         a.invert_yaxis()
         tidy_axis(a)
-    ax.set_title(f"{plan.scenario.name}: CW design vs truth model", fontsize=10)
+    ax.set_title(f"{plan.scenario.name}: {plan.scenario.model.label} design vs truth model", fontsize=10)
     az.set_title(f"arrival at t = {errs[0].times[-1]:.6g} s", fontsize=10)
     ax.legend(loc="best", fontsize=8)
     az.legend(loc="best", fontsize=8)
@@ -85,7 +85,8 @@ def plot_verification(result, path=None, *, n: int = 800, fig=None):
     if top > 0:  # the first instants (errors of 1e-12 and less) would take most of the decades
         ae.set_ylim(bottom=max(ae.get_ylim()[0], top * 1e-7))
     ae.set_xlabel("time [s]")
-    ae.set_ylabel(f"truth − CW position error [{u}]")
+    anomaly_axis(ae, plan.scenario.model)
+    ae.set_ylabel(f"truth − {plan.scenario.model.label} position error [{u}]")
     ae.grid(True, which="both", alpha=0.25)
     burn_lines(ae, c.burns)
     tidy_axis(ae, y=False)
