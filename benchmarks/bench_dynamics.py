@@ -158,7 +158,7 @@ def _miss(doc: dict, ecc: float, frame: str) -> tuple[float, float]:
     d["target"]["eccentricity"] = 0.0
     d["target"].pop("dynamics", None)
     cw_plan = rpoplan.solve_exact(rpoplan.Scenario.from_dict(d))  # as if the target were circular (same period)
-    plan = make_plan(assemble(sc), cw_plan.dv, "cw-on-eccentric")
+    plan = make_plan(assemble(sc), cw_plan.components, "cw-on-eccentric")
     cw = verify(plan, truth=truth)
     pos = lambda v: max(abs(m.miss) for m in v.misses if m.key in ("x", "y", "z"))  # noqa: E731
     return pos(cw), pos(ya)

@@ -120,3 +120,25 @@ def test_cw_model_is_the_cw_closed_form_behind_the_seam():
     times = [0.0, 1000.0, 4000.0]
     np.testing.assert_array_equal(propagate(m, 0.0, s0, times, [500.0], [[0.1, 0.0, 0.2]]),
                                   propagate(0.00113, 0.0, s0, times, [500.0], [[0.1, 0.0, 0.2]]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(revs=st.floats(1e-3, 60.0), n_burns=st.integers(1, 800), n_times=st.integers(260, 600),
+       seed=st.integers(0, 2**32 - 1), omega=st.sampled_from([1.1e-3, 7.3e-5, 1.0]))
+def test_cw_harmonic_superposition_equals_every_pair(revs, n_burns, n_times, seed, omega):
+    # Above PAIRWISE_LIMIT pairs CWModel sums its impulses by harmonic prefix sums; the pairwise sum of
+    # cw_stm(t − t_k) is the reference.  Rounding is absolute, ~ε Σ|Δv| (1 + ωT)/ω in position.
+    from rpoplan.dynamics._model import PAIRWISE_LIMIT, CWModel, RelativeModel
+
+    m = CWModel(omega=omega)
+    rng = np.random.default_rng(seed)
+    T = revs * 2 * np.pi / omega
+    bt = np.sort(rng.uniform(0.0, T, n_burns))
+    t = np.sort(np.concatenate([rng.uniform(0.0, T, n_times - min(3, n_burns)), bt[:3]]))  # some at burn epochs
+    dv = rng.normal(size=(n_burns, 3)) * rng.choice([1e-9, 1.0, 1e3], size=(n_burns, 1))
+    big = np.repeat(t, max(1, PAIRWISE_LIMIT // (t.size * n_burns) + 1))  # enough pairs for the harmonic path
+    assert big.size * n_burns > PAIRWISE_LIMIT
+    ref = RelativeModel.superpose(m, big, bt, dv)
+    got = m.superpose(big, bt, dv)
+    scale = np.abs(dv).sum() * np.array([1 / omega] * 3 + [1.0] * 3)
+    assert np.all(np.abs(got - ref) <= 64 * np.finfo(float).eps * (1 + omega * T) * scale)

@@ -47,6 +47,21 @@ DYNAMICS = ("cw", "yamanaka-ankersen")
 #: Largest number of doubles in one block of :meth:`RelativeModel.superpose` (≈ 32 MB).
 BLOCK_ELEMENTS = 4_000_000
 
+#: Up to this many (time, burn) pairs :meth:`CWModel.superpose` evaluates every pair's transition matrix
+#: (the most accurate sum); beyond it, burn-time grids' checks, the harmonic prefix sums (O(times + burns)).
+PAIRWISE_LIMIT = 200_000
+
+# Φ(τ)[:, 3:6] of CW = K0 + a K1 + sin a Ks + cos a Kc with a = ωτ, each K times [1/ω or 1 or ω] per row
+# (rows x y z ẋ ẏ ż, columns the Δv axes x y z), read off the closed form of rpoplan.dynamics.cw_stm:
+# position rows carry 1/ω, velocity rows 1.
+_CW_K = np.zeros((4, 6, 3))
+_CW_K[0, 2, 0], _CW_K[0, 3, 0], _CW_K[0, 0, 2] = -2.0, -3.0, 2.0          # 1
+_CW_K[1, 0, 0] = -3.0                                                     # a
+_CW_K[2, 0, 0], _CW_K[2, 1, 1], _CW_K[2, 5, 0] = 4.0, 1.0, -2.0           # sin a
+_CW_K[2, 2, 2], _CW_K[2, 3, 2] = 1.0, 2.0
+_CW_K[3, 2, 0], _CW_K[3, 3, 0], _CW_K[3, 4, 1] = 2.0, 4.0, 1.0            # cos a
+_CW_K[3, 0, 2], _CW_K[3, 5, 2] = -2.0, 1.0
+
 
 class RelativeModel(abc.ABC):
     """Interface of a linear relative-motion model (module docstring)."""
@@ -211,6 +226,41 @@ class CWModel(RelativeModel):
 
     def sample(self, t_a: float, t_b: float, n: int) -> np.ndarray:
         return np.linspace(t_a, t_b, n)
+
+    def superpose(self, times, burn_times, burn_dvs, out=None) -> np.ndarray:
+        """Σ_{t_k ≤ t} Φ(t − t_k)[:, 3:6] Δv_k (the base class's contract), by harmonic prefix sums when large.
+
+        Every entry of Φ(τ)[:, 3:6] is a combination of 1, a, sin a and cos a (a = ωτ), and with phases
+        measured from the first burn o, sin ω(t − t_k) = sin φ cos φ_k − cos φ sin φ_k (φ = ω(t − o),
+        φ_k = ω(t_k − o)), so the sum over the burns before t is K0 S + K1 (φ S − Σφ_k Δv_k) +
+        Ks (sin φ C − cos φ S_s) + Kc (cos φ C + sin φ S_s) with the prefix sums S = ΣΔv_k,
+        C = Σ cos φ_k Δv_k, S_s = Σ sin φ_k Δv_k: O(times + burns).  Its rounding is absolute, of order
+        ε Σ‖Δv_k‖ (1 + φ)/ω in position, where the pairwise sum is relative per term; so up to
+        :data:`PAIRWISE_LIMIT` pairs every pair is evaluated as the base class does.
+        """
+        times = np.asarray(times, dtype=float).reshape(-1)
+        bt = np.asarray(burn_times, dtype=float).reshape(-1)
+        if times.size * bt.size <= PAIRWISE_LIMIT:
+            return super().superpose(times, bt, burn_dvs, out=out)
+        dv = np.asarray(burn_dvs, dtype=float).reshape(-1, 3)
+        out = np.zeros((times.size, 6)) if out is None else out
+        order = np.argsort(bt, kind="stable")
+        bt, dv = bt[order], dv[order]
+        w, o = self.omega, bt[0]
+        ph_k = w * (bt - o)
+        zero = np.zeros((1, 3))
+        S = np.concatenate([zero, np.cumsum(dv, axis=0)])
+        P = np.concatenate([zero, np.cumsum(ph_k[:, None] * dv, axis=0)])
+        C = np.concatenate([zero, np.cumsum(np.cos(ph_k)[:, None] * dv, axis=0)])
+        Ss = np.concatenate([zero, np.cumsum(np.sin(ph_k)[:, None] * dv, axis=0)])
+        k = np.searchsorted(bt, times, side="right")  # burns at or before each time (post-burn)
+        ph = w * (times - o)
+        sn, cs = np.sin(ph)[:, None], np.cos(ph)[:, None]
+        terms = (S[k], ph[:, None] * S[k] - P[k], sn * C[k] - cs * Ss[k], cs * C[k] + sn * Ss[k])
+        add = sum(np.einsum("ij,mj->mi", K, v) for K, v in zip(_CW_K, terms))
+        add[:, :3] /= w
+        out += add
+        return out
 
 
 def as_model(model_or_omega) -> RelativeModel:
