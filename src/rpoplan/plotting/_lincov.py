@@ -199,7 +199,8 @@ def plot_lincov(res, path=None, *, k: float = 3.0, fig=None):
     ax0 = axes.flat[0]
     t = np.linspace(res.plan.t0, float(res.burn_times[-1]), 800)
     nom = res.nominal_state(t)
-    ax0.plot(nom[:, 0], nom[:, 2], color="C0", lw=1.3, label="nominal trajectory")
+    lin = res.plan.scenario.model.label or "linear"
+    ax0.plot(nom[:, 0], nom[:, 2], color="C0", lw=1.3, label=f"{lin} nominal trajectory")
     cs = np.array([e.center for e in ells[:-1]])
     ax0.plot(cs[:, 0], cs[:, 1], "o", color="C1", ms=5, label="burns (zoomed in the other panels)")
     ax0.plot([0], [0], "k*", ms=10, label="target")
@@ -211,7 +212,7 @@ def plot_lincov(res, path=None, *, k: float = 3.0, fig=None):
     ax0.legend(fontsize=6.5, loc="best", framealpha=0.9)
     for ax, e in zip(list(axes.flat)[1:], ells):
         if e.segment.size:
-            ax.plot(e.segment[:, 0], e.segment[:, 1], color="C0", lw=1.0, label="nominal trajectory")
+            ax.plot(e.segment[:, 0], e.segment[:, 1], color="C0", lw=1.0, label=f"{lin} nominal trajectory")
         ax.fill(e.ellipse[:, 0], e.ellipse[:, 1], color="C3", alpha=0.25, lw=0)
         ax.plot(e.ellipse[:, 0], e.ellipse[:, 1], color="C3", lw=1.2, label=f"{k:g}σ position")
         ax.plot([e.center[0]], [e.center[1]], "o" if e.name != "arrival" else "*", color="C1" if e.name != "arrival"
@@ -226,7 +227,7 @@ def plot_lincov(res, path=None, *, k: float = 3.0, fig=None):
         ax.legend(fontsize=6, loc="upper right", framealpha=0.85)
     for ax in list(axes.flat)[n_pan:]:
         ax.set_visible(False)
-    fig.suptitle(f"LinCov dispersions, {res.guidance} ({k:g}σ, true state)", fontsize=9)
+    fig.suptitle(f"LinCov dispersions in the {lin} model, {res.guidance} ({k:g}σ, true state)", fontsize=9)
     return finish(fig, path, owned)
 
 
