@@ -5,7 +5,16 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+import os
+
 import pytest
+from hypothesis import settings
+
+# CI (.ci/run sets HYPOTHESIS_PROFILE=ci) draws the same examples every run, so a red CI is a real, replayable
+# failure; a developer's run explores new examples each time and keeps the failures it finds in .hypothesis/.
+settings.register_profile("ci", derandomize=True, database=None, print_blob=True)
+settings.register_profile("dev", print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "dev"))
 
 ROOT = Path(__file__).resolve().parents[1]
 PROBLEMS = ROOT / "problems"

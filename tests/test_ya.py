@@ -471,7 +471,10 @@ def test_random_eccentric_scenarios_meet_every_constraint(d):
                 scale += float(np.abs(c.row) @ np.abs(model.stm(c.time, b.time)[:, 3:]) @ np.abs(b.dv))
         k = 2 if c.key.endswith("ddot") else (1 if c.key.endswith("dot") else 0)
         w = float(model.local_rate(c.time))
-        L = max(float(np.abs(sc.s0[:3]).max()), float(np.abs(sc.s0[3:]).max()) / sc.omega, 1.0)
+        # The solve's rounding is relative to the whole solution, not to this row's terms alone (a zero
+        # target with s0 = 0 gets a Δv component of ε·‖Δv‖): the plan's Δv over ω is a length scale too.
+        L = max(float(np.abs(sc.s0[:3]).max()), float(np.abs(sc.s0[3:]).max()) / sc.omega,
+                sum(b.magnitude for b in plan.burns) / sc.omega, 1.0)
         assert abs(c.row @ s - c.value) <= 1e-9 * scale + 1e-12 * L * w**k, (c.label, c.row @ s, c.value, scale)
         if c.key in ("xddot", "yddot", "zddot"):  # the row is the linearised acceleration at that epoch
             np.testing.assert_array_equal(c.row, model.accel_rows(c.time)[("xddot", "yddot", "zddot").index(c.key)])
