@@ -44,6 +44,9 @@ def configure(parser) -> None:
     parser.add_argument("--plot", metavar="FILE", help="write CW against truth-model trajectories (.png, .svg or .pdf)")
     parser.add_argument("--html", metavar="FILE", help="write the interactive 3-D viewer, CW against truth (.html;"
                         " needs plotly)")
+    parser.add_argument("--truth", metavar="TERMS",
+                        help="perturbations of the truth model, overriding the scenario's [truth] table: 'two-body',"
+                             " or a comma list of j2, j3, j4, drag (e.g. --truth j2,drag)")
     parser.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
 
 
@@ -78,11 +81,30 @@ def _miss_table(title, result, out, lin="CW"):
     u = result.length_unit
     err = result.terminal_error
     print(
-        f"terminal state, two-body truth minus {lin} prediction at t = {result.final_time:.2f} s: position"
+        f"terminal state, truth minus {lin} prediction at t = {result.final_time:.2f} s: position"
         f" [{', '.join(sig(v, 4) for v in err[:3])}] {u} (|Δr| = {sig(float(np.linalg.norm(err[:3])), 4)} {u}),"
         f" velocity [{', '.join(sig(v, 4) for v in err[3:])}] {u}/s",
         file=out,
     )
+
+
+def truth_terms(text):
+    """The ``--truth`` value as a tuple of terms (``()`` for two-body), or a ScenarioError naming the option."""
+    from .._errors import ScenarioError, suggest
+    from ..dynamics._gravity import TRUTH_TERMS
+
+    if text is None:
+        return None
+    if text.strip() == "two-body":
+        return ()
+    terms = [t.strip() for t in text.split(",") if t.strip()]
+    for t in terms:
+        if t not in TRUTH_TERMS:
+            raise ScenarioError(f"unknown truth term {t!r}{suggest(t, TRUTH_TERMS)}; use 'two-body' or a comma list of"
+                                f" {', '.join(TRUTH_TERMS)}", field="--truth")
+    if not terms:
+        raise ScenarioError("--truth needs 'two-body' or a comma list of " + ", ".join(TRUTH_TERMS), field="--truth")
+    return tuple(terms)
 
 
 def run(args) -> int:
@@ -90,7 +112,7 @@ def run(args) -> int:
     from .._solve import solve
     from ..scenario import load_scenario
     from . import _common
-    from ..verify import iterate, verify
+    from ..verify import TruthModel, iterate, verify
 
     _common.check_outputs(args)
     if args.solver and args.method == "exact":
@@ -98,18 +120,20 @@ def run(args) -> int:
 
         raise ScenarioError(f"--solver {args.solver} has no effect with the exact method; add --method min-fuel"
                             " (or min-fuel-l1, min-energy)", field="--solver")
+    terms = truth_terms(getattr(args, "truth", None))
     sc = load_scenario(args.problem)
+    truth = TruthModel.from_scenario(sc, frame=args.frame, terms=terms)
     with _common.options_named({"method": "--method", "solver": "--solver"}):
         plan = solve(sc, args.method, **({"solver": args.solver} if args.solver else {}))
     out = sys.stdout
     if args.iterate:
         with _common.options_named({"tol": "--tol", "max_iter": "--max-iter"}):
             res = iterate(plan, tol=args.tol, max_iter=args.max_iter, jacobian=args.jacobian, frame=args.frame,
-                          acceleration=args.acceleration)
+                          acceleration=args.acceleration, truth=truth)
         cw = res.cw
     else:
         res = None
-        cw = verify(plan, frame=args.frame, acceleration=args.acceleration)
+        cw = verify(plan, frame=args.frame, acceleration=args.acceleration, truth=truth)
     if args.plot:
         from .. import plotting
 
@@ -129,16 +153,16 @@ def run(args) -> int:
     if args.quiet:
         return 0
     u = sc.length_unit
-    lin = {"cw": "CW", "yamanaka-ankersen": "YA"}.get(sc.model.name, sc.model.name)  # the plan's linear model
+    lin = {"cw": "CW", "yamanaka-ankersen": "YA", "schweighart-sedwick": "SS"}.get(sc.model.name, sc.model.name)
     ecc = f", e = {sc.target.eccentricity:g}" if sc.target.eccentricity else ""
-    print(f"{sc.name}  [two-body truth model{ecc}, {args.frame} frame, μ = {sc.target.mu:.10g} m³/s²]", file=out)
+    print(f"{sc.name}  [{truth.perturbations.label()} truth model{ecc}, {args.frame} frame, μ = {sc.target.mu:.10g} m³/s²]", file=out)
     _burn_table(f"{lin} plan ({'exact MM_CW_TGT' if args.method == 'exact' else args.method})", cw.burns, u, out)
-    _miss_table(f"{lin} plan in the two-body model", cw, out, lin)
+    _miss_table(f"{lin} plan in the {truth.perturbations.label()} model", cw, out, lin)
     if res is not None:
         print(f"\niterative targeting ({res.jacobian} Jacobian, tol {res.tol:g} {u}, {u}/s):"
               f" {res.iterations} corrections", file=out)
         print("max |residual|/tolerance: " + " -> ".join(f"{v:.3g}" for v in res.scaled_history), file=out)
         _burn_table("corrected plan", res.corrected.burns, u, out, other=cw.burns)
-        _miss_table("corrected plan in the two-body model", res.corrected, out, lin)
+        _miss_table(f"corrected plan in the {truth.perturbations.label()} model", res.corrected, out, lin)
     print(f"\n(lengths in {u}, speeds in {u}/s, angles as in the scenario)", file=out)
     return 0

@@ -26,7 +26,8 @@ asks which model it holds.  A model provides:
 
 Models are frozen dataclasses, hashable by value (they key memoised
 transition matrices).  Clohessy–Wiltshire is :class:`CWModel`,
-Yamanaka–Ankersen :class:`rpoplan.dynamics.YAModel`.
+Yamanaka–Ankersen :class:`rpoplan.dynamics.YAModel`, Schweighart–Sedwick (J2)
+:class:`rpoplan.dynamics.SSModel`.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from ._cw import check_mean_motion, cw_stm, pva
 __all__ = ["RelativeModel", "CWModel", "as_model", "DYNAMICS"]
 
 #: The models' names, as in a scenario's ``[target] dynamics`` and in ``--json``.
-DYNAMICS = ("cw", "yamanaka-ankersen")
+DYNAMICS = ("cw", "yamanaka-ankersen", "schweighart-sedwick")
 
 #: Largest number of doubles in one block of :meth:`RelativeModel.superpose` (≈ 32 MB).
 BLOCK_ELEMENTS = 4_000_000

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._errors import ScenarioError, suggest
 from .._units import BODIES, MU_EARTH
-from ..dynamics import DYNAMICS, CWModel, RelativeModel, YAModel, check_eccentricity
+from ..dynamics import DYNAMICS, CWModel, RelativeModel, SSModel, YAModel, check_eccentricity
 
 __all__ = [
     "Target",
@@ -86,9 +86,13 @@ class Target:
         The target's true anomaly at ``epoch``, rad (its argument of latitude for a circular orbit).
     epoch : float
         Epoch of ``true_anomaly``, s (a scenario's ``[initial] time``).
-    dynamics : {"cw", "yamanaka-ankersen"}
-        The relative-motion model: Clohessy–Wiltshire (circular targets only) or Yamanaka–Ankersen (any
-        e < 1; at e = 0 it reproduces CW).
+    dynamics : {"cw", "yamanaka-ankersen", "schweighart-sedwick"}
+        The relative-motion model: Clohessy–Wiltshire (circular targets only), Yamanaka–Ankersen (any
+        e < 1; at e = 0 it reproduces CW) or Schweighart–Sedwick (J2, circular targets; needs the inclination).
+    inclination : float or None
+        Inclination to the body's equator, rad (None: not given; the J2 model and a perturbed truth need it).
+    raan, argument_of_perigee : float
+        Right ascension of the ascending node and argument of perigee, rad (default 0).
     """
 
     omega: float
@@ -99,6 +103,9 @@ class Target:
     true_anomaly: float = 0.0
     epoch: float = 0.0
     dynamics: str = "cw"
+    inclination: float | None = None
+    raan: float = 0.0
+    argument_of_perigee: float = 0.0
 
     def __post_init__(self):
         if self.mu is None:
@@ -114,6 +121,15 @@ class Target:
                 f"dynamics = \"cw\" needs a circular target, but eccentricity = {e!r}: Clohessy–Wiltshire would be a"
                 " silent approximation; use dynamics = \"yamanaka-ankersen\" (the default for e > 0) or"
                 " eccentricity = 0", field="target.dynamics")
+        if self.dynamics == "schweighart-sedwick":
+            if e > 0.0:
+                raise ScenarioError(
+                    f"dynamics = \"schweighart-sedwick\" is a model for circular targets, but eccentricity = {e!r};"
+                    " use dynamics = \"yamanaka-ankersen\" or eccentricity = 0", field="target.dynamics")
+            if self.inclination is None:
+                raise ScenarioError(
+                    "dynamics = \"schweighart-sedwick\" (J2) needs the target's inclination; give [target]"
+                    " inclination_deg (e.g. 51.6)", field="target.inclination_deg")
 
     @property
     def model(self) -> RelativeModel:
@@ -123,6 +139,9 @@ class Target:
         if m is None:
             if self.dynamics == "cw":
                 m = CWModel(self.omega, self.radius_m, t_ref=self.epoch - self.true_anomaly / self.omega)
+            elif self.dynamics == "schweighart-sedwick":
+                m = SSModel(self.omega, self.radius_m, self.inclination, t_ref=self.epoch,
+                            theta_ref=self.true_anomaly, argument_of_perigee=self.argument_of_perigee)
             else:
                 m = YAModel(self.radius_m, self.eccentricity, self.mu, t_ref=self.epoch, theta_ref=self.true_anomaly)
             object.__setattr__(self, "_model", m)

@@ -45,6 +45,7 @@ from ._validate import number as _number
 from ._validate import string as _string
 from ._dispersion import parse_dispersion
 from ._glideslope import parse_glideslope
+from ._truth import parse_truth
 from ._grid import parse_grid
 from ._path import parse_path
 from ._validate import components
@@ -62,6 +63,7 @@ EXTENSION_TABLES = {
     "grid": parse_grid,
     "path": parse_path,
     "dispersion": parse_dispersion,
+    "truth": parse_truth,
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", "constraint")
@@ -70,7 +72,8 @@ _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", 
 # --------------------------------------------------------------------------- parsing
 _TARGET_SIZE = ("semi_major_axis", "perigee_radius", "perigee_altitude", "period", "mean_motion", "altitude")
 _TARGET_PHASE = ("true_anomaly", "true_anomaly_deg", "mean_anomaly_deg")
-_TARGET_KEYS = ("body", "mu", "eccentricity", "dynamics") + _TARGET_SIZE + _TARGET_PHASE
+_TARGET_ORIENTATION = ("inclination_deg", "raan_deg", "argument_of_perigee_deg")
+_TARGET_KEYS = ("body", "mu", "eccentricity", "dynamics") + _TARGET_SIZE + _TARGET_PHASE + _TARGET_ORIENTATION
 
 
 def _unit_slip(v: float, unit: str, body: str) -> str:
@@ -99,7 +102,8 @@ def _parse_target(raw: Any, unit: str, t0: float = 0.0) -> Target:
     if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
         raise ScenarioError(
             f"unknown dynamics {dynamics!r}{suggest(str(dynamics), DYNAMICS)}; use \"cw\" (Clohessy–Wiltshire,"
-            " circular targets) or \"yamanaka-ankersen\" (any eccentricity < 1)", field="target.dynamics")
+            " circular targets), \"yamanaka-ankersen\" (any eccentricity < 1) or \"schweighart-sedwick\" (J2,"
+            " circular targets)", field="target.dynamics")
     which = _exactly_one(t, _TARGET_SIZE, "target")
     v = _number(t[which], f"target.{which}")
     if which == "altitude" and e > 0.0:
@@ -166,8 +170,16 @@ def _parse_target(raw: Any, unit: str, t0: float = 0.0) -> Target:
             theta = math.radians(a_)
         else:
             theta = float(true_from_mean(math.radians(a_), e))
+    orient = {}
+    for k, lo, hi in (("inclination_deg", 0.0, 180.0), ("raan_deg", -360.0, 360.0),
+                      ("argument_of_perigee_deg", -360.0, 360.0)):
+        if k in t:
+            a_ = _number(t[k], f"target.{k}")
+            if not lo <= a_ <= hi:
+                raise ScenarioError(f"{k} must be in [{lo:g}, {hi:g}] degrees, got {a_!r}", field=f"target.{k}")
+            orient[k[:-4]] = math.radians(a_)
     return Target(omega=omega, radius_m=radius, body=body, eccentricity=e, mu=mu, true_anomaly=theta, epoch=t0,
-                  dynamics=dynamics)
+                  dynamics=dynamics, **orient)
 
 
 def _parse_initial(raw: Any, omega: float) -> tuple[float, np.ndarray]:

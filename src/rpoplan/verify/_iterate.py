@@ -206,10 +206,9 @@ def iterate(
     B = np.asarray(system.B, dtype=float)
     it = 0
     # Every propagation integrates the same span: the corrections' work is bounded up front.
-    from ._truth import MAX_TRUTH_REVOLUTIONS, propagation_cost
+    from ._truth import MAX_TRUTH_REVOLUTIONS
 
-    span = propagation_cost(truth.orbit, max([c.time for c in sc.constraints] + [b.time for b in sc.burns]) - sc.t0,
-                            len(sc.burns) + 1)
+    span = truth.cost(max([c.time for c in sc.constraints] + [b.time for b in sc.burns]) - sc.t0, len(sc.burns) + 1)
     per_step = 1 + (2 * dv.size if jacobian == "fd" else 0)
     while scaled[-1] > 1.0:
         if (n_prop + per_step + 1) * span > MAX_TRUTH_REVOLUTIONS:

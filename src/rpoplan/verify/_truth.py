@@ -34,19 +34,24 @@ from scipy.integrate import solve_ivp
 
 from .._errors import ConvergenceError, ScenarioError
 from ..dynamics._kepler import eccentric_from_mean
+from ._forces import Perturbations, frame_of, rotation_to_inertial
 from ._frames import (
     CircularOrbit,
     KeplerOrbit,
     _basis,
+    _basis_to_lvc,
     _geometry,
     _impulse_basis,
+    _lvc_to_basis,
     _lvc_to_relative,
     _relative_to_lvc,
     check_frame,
     orbit_of,
+    target_state,
 )
 
-__all__ = ["ARCS_PER_REVOLUTION", "MAX_TRUTH_REVOLUTIONS", "TruthModel", "TruthTrajectory", "propagation_cost"]
+__all__ = ["ARCS_PER_REVOLUTION", "MAX_TRUTH_REVOLUTIONS", "PERTURBED_COST", "TruthModel", "TruthTrajectory",
+           "propagation_cost", "perturbations_of"]
 
 #: Most work a verification does in two-body dynamics, one propagation or all of an iteration's
 #: together, in revolutions of integration (:func:`propagation_cost`).  A revolution takes
@@ -60,9 +65,29 @@ MAX_TRUTH_REVOLUTIONS = 5000
 ARCS_PER_REVOLUTION = 8
 
 
-def propagation_cost(orbit: CircularOrbit, span: float, arcs: int) -> float:
-    """Work of one two-body propagation over ``span`` seconds in ``arcs`` arcs, in revolutions."""
-    return abs(span) / orbit.period + arcs / ARCS_PER_REVOLUTION
+#: Cost of a revolution with perturbations (the target integrated too, zonal terms and drag), in two-body
+#: revolutions (benchmarks/results/perturbations.md: 1.6–2.2× measured).
+PERTURBED_COST = 2.5
+
+
+def propagation_cost(orbit: CircularOrbit, span: float, arcs: int, perturbed: bool = False) -> float:
+    """Work of one truth propagation over ``span`` seconds in ``arcs`` arcs, in two-body revolutions."""
+    return abs(span) / orbit.period * (PERTURBED_COST if perturbed else 1.0) + arcs / ARCS_PER_REVOLUTION
+
+
+def perturbations_of(scenario, terms=None) -> Perturbations:
+    """The truth model's perturbations of a scenario: its ``[truth]`` table (``terms`` overrides which are on),
+    the target's orientation and the vehicles' ballistic coefficients."""
+    settings = scenario.extensions.get("truth")
+    if terms is None:
+        terms = settings.terms if settings is not None else ()
+    tgt = scenario.target
+    inc = tgt.inclination if tgt.inclination is not None else math.nan
+    angle = tgt.argument_of_perigee + (tgt.true_anomaly if tgt.eccentricity == 0.0 else 0.0)
+    return Perturbations(
+        terms=tuple(terms), inclination=inc, raan=tgt.raan, node_angle=angle,
+        target_ballistic=None if settings is None else settings.target_ballistic,
+        chaser_ballistic=None if settings is None else settings.chaser_ballistic)
 
 
 class _ChaserHitBody(Exception):
@@ -81,10 +106,12 @@ class TruthTrajectory:
     states : ndarray, shape (m, 6)
         Relative LVC states [x, y, z, ẋ, ẏ, ż], m and m/s, in ``frame``.
     relative : ndarray, shape (m, 6)
-        Inertial relative states [ρ, ρ̇] = chaser − target, m and m/s.
+        Inertial relative states [ρ, ρ̇] = chaser − target, m and m/s (equatorial axes with perturbations).
     frame : str
     n_rhs : int
         Right-hand-side evaluations used.
+    target : ndarray, shape (m, 6), or None
+        With perturbations: the target's integrated inertial state [r_t, v_t] (equatorial), m and m/s.
     """
 
     times: np.ndarray
@@ -92,6 +119,7 @@ class TruthTrajectory:
     relative: np.ndarray
     frame: str
     n_rhs: int
+    target: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -111,6 +139,10 @@ class TruthModel:
     method : str
         :func:`solve_ivp` method (DOP853 by default; an explicit 8th-order
         Runge-Kutta is the efficient choice at tight tolerances).
+    perturbations : Perturbations
+        Zonal harmonics and drag (:mod:`rpoplan.verify._forces`); default none (two-body, the target's
+        orbit in closed form).  With any, the target is integrated with the chaser from its osculating
+        state at t0 and the frames follow its osculating state.
     """
 
     orbit: CircularOrbit | KeplerOrbit
@@ -119,6 +151,7 @@ class TruthModel:
     atol_position: float = 1e-10
     atol_velocity: float = 1e-13
     method: str = "DOP853"
+    perturbations: Perturbations = Perturbations()
 
     def __post_init__(self):
         if not isinstance(self.orbit, (CircularOrbit, KeplerOrbit)):
@@ -128,15 +161,29 @@ class TruthModel:
                 field="orbit",
             )
         check_frame(self.frame)
+        if not isinstance(self.perturbations, Perturbations):
+            raise ScenarioError(f"perturbations must be a Perturbations, got {type(self.perturbations).__name__}",
+                                field="perturbations")
         for name in ("rtol", "atol_position", "atol_velocity"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ScenarioError(f"{name} must be a finite number > 0, got {v!r}", field=name)
 
     @classmethod
-    def from_scenario(cls, scenario, frame: str = "curvilinear", **options) -> "TruthModel":
-        """Truth model of a scenario's target (a circular one with its inertial epoch at the scenario's t0)."""
+    def from_scenario(cls, scenario, frame: str = "curvilinear", terms=None, **options) -> "TruthModel":
+        """Truth model of a scenario's target (a circular one with its inertial epoch at the scenario's t0), with
+        the perturbations of its ``[truth]`` table (``terms``, e.g. ``("j2", "drag")`` or ``()``, overrides them)."""
+        if "perturbations" not in options:
+            options["perturbations"] = perturbations_of(scenario, terms)
         return cls(orbit=orbit_of(scenario), frame=frame, **options)
+
+    @property
+    def perturbed(self) -> bool:
+        return self.perturbations.active
+
+    def cost(self, span: float, arcs: int) -> float:
+        """Work of a propagation over ``span`` s in ``arcs`` arcs, in two-body revolutions."""
+        return propagation_cost(self.orbit, span, arcs, self.perturbed)
 
     @property
     def eccentricity(self) -> float:
@@ -283,12 +330,14 @@ class TruthModel:
         if np.any(bt < t0) or np.any(np.diff(bt) <= 0):
             raise ScenarioError(f"burn times must be increasing and ≥ t0 = {t0} s", field="burn_times")
         t_last = max([t0] + ([float(times.max())] if times.size else []) + ([float(bt[-1])] if bt.size else []))
-        cost = propagation_cost(self.orbit, t_last - t0, bt.size + 1)
+        cost = self.cost(t_last - t0, bt.size + 1)
         if not cost <= MAX_TRUTH_REVOLUTIONS:
             raise ScenarioError(
-                f"the two-body propagation from t = {t0:.6g} s to {t_last:.6g} s through {bt.size} burns costs"
+                f"the {self.perturbations.label()} propagation from t = {t0:.6g} s to {t_last:.6g} s through {bt.size} burns costs"
                 f" {cost:.4g} revolutions of integration, more than the {MAX_TRUTH_REVOLUTIONS} a verification"
                 " integrates (about half a minute); verify a shorter plan, or split it at a burn", field="burn")
+        if self.perturbed:
+            return self._propagate_perturbed(t0, s0, times, bt, dv)
         rhs, surface = self._rhs()
         y = _lvc_to_relative(self.orbit, t0, s0, self.frame)
         rel_out = np.full((times.size, 6), np.nan)
@@ -332,3 +381,100 @@ class TruthModel:
             ) from None
         states = _relative_to_lvc(self.orbit, times, rel_out, self.frame)
         return TruthTrajectory(times=times, states=states, relative=rel_out, frame=self.frame, n_rhs=n_rhs)
+
+    # ------------------------------------------------------------------ perturbed
+    def initial_target_state(self) -> np.ndarray:
+        """The target's osculating inertial (equatorial) state at the orbit's epoch, m and m/s."""
+        o, p = self.orbit, self.perturbations
+        Q = rotation_to_inertial(p.inclination, p.raan, p.node_angle)
+        X = target_state(o, o.epoch)
+        return np.concatenate([Q @ X[0:3], Q @ X[3:6]])
+
+    def _rhs_perturbed(self):
+        """Right-hand side for y = [r_t, v_t, ρ, ρ̇] (equatorial): the target's and the chaser's motion under
+        central gravity plus the perturbations, the chaser's relative (Encke, as in two-body)."""
+        mu = self.orbit.mu
+        acc = self.perturbations.acceleration(mu)
+        bt = self.perturbations.target_ballistic or 1.0
+        bc = self.perturbations.chaser_ballistic or 1.0
+        expm1, log1p, sqrt = math.expm1, math.log1p, math.sqrt
+
+        def rhs(t, y):
+            tx, ty, tz, tu, tv, tw, px, py, pz, vx, vy, vz = y
+            R2 = tx * tx + ty * ty + tz * tz
+            q = (2.0 * (tx * px + ty * py + tz * pz) + px * px + py * py + pz * pz) / R2
+            f = expm1(1.5 * log1p(q))
+            kt = -mu / (R2 * sqrt(R2))
+            k = kt / (1.0 + f)
+            ax, ay, az = acc(tx, ty, tz, tu, tv, tw, bt)
+            cx, cy, cz = acc(tx + px, ty + py, tz + pz, tu + vx, tv + vy, tw + vz, bc)
+            return [tu, tv, tw, kt * tx + ax, kt * ty + ay, kt * tz + az,
+                    vx, vy, vz, k * (px - f * tx) + cx - ax, k * (py - f * ty) + cy - ay, k * (pz - f * tz) + cz - az]
+
+        rb = self.orbit.body_radius
+
+        def surface(t, y):
+            return min(sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2),
+                       sqrt((y[0] + y[6]) ** 2 + (y[1] + y[7]) ** 2 + (y[2] + y[8]) ** 2)) - rb
+
+        surface.terminal = True
+        surface.direction = -1
+        return rhs, surface, acc, bt
+
+    def _target_frame(self, X, acc, bt):
+        """frame_of for target state(s) X (..., 6) with their perturbing accelerations."""
+        X = np.asarray(X, dtype=float)
+        a = np.array([acc(*x, bt) for x in X.reshape(-1, 6)]).reshape(X.shape[:-1] + (3,))
+        return frame_of(X, a)
+
+    def _propagate_perturbed(self, t0, s0, times, bt, dv) -> TruthTrajectory:
+        rhs, surface, acc, b_t = self._rhs_perturbed()
+        X = self.initial_target_state()
+        E, R, Rd, Om = self._target_frame(X, acc, b_t)
+        p, w = _lvc_to_basis(s0, float(R), self.frame, float(Rd))
+        rho = E.T @ p
+        y = np.concatenate([X, rho, E.T @ w + np.cross(Om, rho)])
+        out = np.full((times.size, 12), np.nan)
+        order = np.argsort(times, kind="stable")
+        ts = times[order]
+        t_cur = t0
+        n_rhs = 0
+        atol = np.array([self.atol_position] * 3 + [self.atol_velocity] * 3
+                        + [self.atol_position] * 3 + [self.atol_velocity] * 3)
+        ends = list(bt) + [max(float(ts[-1]) if ts.size else t0, bt[-1] if bt.size else t0)]
+        for k, t_end in enumerate(ends):
+            is_burn = k < bt.size
+            hi = np.searchsorted(ts, t_end, side="left" if is_burn else "right")
+            lo = np.searchsorted(ts, t_cur, side="left")
+            sel = np.arange(lo, hi)
+            out[order[sel[ts[sel] == t_cur]]] = y
+            inner = sel[(ts[sel] > t_cur) & (ts[sel] < t_end)]
+            at_end = sel[(ts[sel] == t_end) & (ts[sel] > t_cur)]
+            if t_end > t_cur:
+                sol = solve_ivp(rhs, (t_cur, t_end), y, method=self.method, rtol=self.rtol, atol=atol,
+                                dense_output=inner.size > 0, events=surface)
+                if sol.status == 1:
+                    raise ScenarioError(
+                        f"a vehicle's {self.perturbations.label()} trajectory enters the body (radius"
+                        f" {self.orbit.body_radius / 1000:.1f} km) at t = {float(sol.t_events[0][0]):.1f} s; check"
+                        " the initial state, the burns and their unit (or the target's drag)", field="burns")
+                if sol.status != 0:
+                    raise ConvergenceError(f"perturbed integration from t = {t_cur} s to {t_end} s failed:"
+                                           f" {sol.message}")
+                n_rhs += sol.nfev
+                if inner.size:
+                    out[order[inner]] = sol.sol(ts[inner]).T
+                y = sol.y[:, -1].copy()
+                out[order[at_end]] = y
+            t_cur = t_end
+            if is_burn:
+                E, R, _, _ = self._target_frame(y[0:6], acc, b_t)
+                M = _impulse_basis(E @ y[6:9], float(R), self.frame)
+                y[9:12] += E.T @ (M @ dv[k])
+        E, R, Rd, Om = self._target_frame(out[:, 0:6], acc, b_t)
+        rel = out[:, 6:12]
+        p = np.einsum("...ij,...j->...i", E, rel[:, 0:3])
+        w = np.einsum("...ij,...j->...i", E, rel[:, 3:6] - np.cross(Om, rel[:, 0:3]))
+        states = _basis_to_lvc(p, w, R, self.frame, Rd)
+        return TruthTrajectory(times=times, states=states, relative=rel, frame=self.frame, n_rhs=n_rhs,
+                               target=out[:, 0:6])

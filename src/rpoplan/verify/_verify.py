@@ -166,6 +166,7 @@ class VerificationResult:
             "length_unit": u,
             "dynamics": self.scenario.model.name,
             "frame": self.truth.frame,
+            "truth": list(self.truth.perturbations.terms),
             "burns": [
                 {"name": b.name, "time": b.time, "dv": [float(v) for v in b.dv], "magnitude": b.magnitude}
                 for b in self.burns
@@ -244,6 +245,11 @@ def _check_acceleration(acceleration: str) -> str:
 def _values(scenario: Scenario, truth: TruthModel, states: np.ndarray, acceleration: str) -> np.ndarray:
     """Row values c_i · s_i, with acceleration rows replaced by the two-body acceleration if asked."""
     vals = np.array([c.row @ s for c, s in zip(scenario.constraints, states)], dtype=float)
+    if acceleration == "truth" and truth.perturbed and any(c.key in ACCEL_KEYS for c in scenario.constraints):
+        raise ScenarioError(
+            f"acceleration='truth' evaluates the two-body acceleration of the truth state, not the"
+            f" {truth.perturbations.label()} one; use acceleration='cw' (the linear rows of the truth state) with a"
+            " perturbed truth model", field="acceleration")
     if acceleration == "truth":
         k = LENGTH_UNITS[scenario.length_unit]
         for i, c in enumerate(scenario.constraints):
