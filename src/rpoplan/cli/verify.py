@@ -81,7 +81,7 @@ def _miss_table(title, result, out, lin="CW"):
     u = result.length_unit
     err = result.terminal_error
     print(
-        f"terminal state, truth minus {lin} prediction at t = {result.final_time:.2f} s: position"
+        f"terminal state, {result.truth.perturbations.label()} truth minus {lin} prediction at t = {result.final_time:.2f} s: position"
         f" [{', '.join(sig(v, 4) for v in err[:3])}] {u} (|Δr| = {sig(float(np.linalg.norm(err[:3])), 4)} {u}),"
         f" velocity [{', '.join(sig(v, 4) for v in err[3:])}] {u}/s",
         file=out,

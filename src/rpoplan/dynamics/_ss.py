@@ -52,7 +52,24 @@ __all__ = ["SSModel", "ss_constants", "ss_inplane"]
 
 
 def ss_constants(n: float, r: float, inclination: float, j2: float = J2, r_eq: float = R_GRAVITY) -> dict:
-    """The Schweighart–Sedwick constants s, c, k, ν (= n√(1 − s)) and g of a reference orbit (module docstring)."""
+    """The Schweighart–Sedwick constants of a reference orbit (module docstring).
+
+    Parameters
+    ----------
+    n : float
+        Mean motion √(μ/r³), rad/s.
+    r : float
+        Reference radius, m.
+    inclination : float
+        rad.
+    j2, r_eq : float
+        J2 and its reference radius, m (default EGM96).
+
+    Returns
+    -------
+    dict
+        ``s``, ``c`` = √(1 + s), ``k`` (rad/s), ``nu`` = n√(1 − s) (rad/s), ``g`` (rad/s).
+    """
     e2 = j2 * (r_eq / r) ** 2
     s = 3.0 * e2 / 8.0 * (1.0 + 3.0 * math.cos(2.0 * inclination))
     c = math.sqrt(1.0 + s)
@@ -72,6 +89,19 @@ def ss_inplane(n: float, c: float, tau) -> np.ndarray:
 
     (ẋ = 2a z + ẋ₀ − 2a z₀ integrates the first equation; z is a harmonic oscillation about
     −2a(ẋ₀ − 2a z₀)/ν².)  At c = 1 this is the CW matrix.
+
+    Parameters
+    ----------
+    n : float
+        Mean motion, rad/s.
+    c : float
+        √(1 + s), in (0, √2).
+    tau : float or array_like
+        Transfer time(s), s.
+
+    Returns
+    -------
+    ndarray, shape ``np.shape(tau) + (4, 4)``
     """
     tau = np.asarray(tau, dtype=float)
     a = n * c
@@ -184,6 +214,7 @@ class SSModel(RelativeModel):
         T[..., 0, 0] = T[..., 1, 1] = 1.0
         T[..., 1, 0] = self._g * tau
         Y = self._M(self._u(t_to)) @ T @ self._M_inv(self._u(t_from))
+        Y[tau == 0.0] = np.eye(2)  # Φ(t, t) = I exactly, not to rounding
         out[..., 1, 1], out[..., 1, 4] = Y[..., 0, 0], Y[..., 0, 1]
         out[..., 4, 1], out[..., 4, 4] = Y[..., 1, 0], Y[..., 1, 1]
         return out
