@@ -212,3 +212,29 @@ def test_iterative_targeting_converges_in_j2_and_drag():
     with pytest.raises(ScenarioError) as e:
         verify(sc, acceleration="truth")
     assert e.value.field == "acceleration"
+
+
+PERTURBED = str(PROBLEMS / "perturbed-leo-numerical-example.toml")
+
+
+def test_cli_truth_option_overrides_the_table(capsys):
+    import json
+
+    from rpoplan.cli import main
+
+    assert main(["verify", PERTURBED, "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["cw"]["truth"] == ["drag", "j2"] and d["cw"]["dynamics"] == "schweighart-sedwick"
+    assert main(["verify", PERTURBED, "--json", "--truth", "two-body"]) == 0
+    two = json.loads(capsys.readouterr().out)
+    assert two["cw"]["truth"] == []
+    assert main(["verify", PERTURBED, "--json", "--truth", "j2"]) == 0
+    j2 = json.loads(capsys.readouterr().out)
+    x = {k: next(m["miss"] for m in r["cw"]["misses"] if m["label"] == "x@TPF") for k, r in
+         (("all", d), ("two", two), ("j2", j2))}
+    assert len({round(v, 3) for v in x.values()}) == 3  # three different truth models
+    assert main(["verify", PERTURBED]) == 0
+    assert "two-body + drag + J2 truth model" in capsys.readouterr().out
+    assert main(["verify", PERTURBED, "--truth", "j2,dragg"]) == 2
+    err = capsys.readouterr().err
+    assert "--truth" in err and "dragg" in err and "drag" in err

@@ -256,6 +256,12 @@ def simulate_glideslope(
         raise ScenarioError(f"the guidance interval must be finite and > 0 s, got {interval!r}", field="interval")
     gains = PDGains() if gains is None else gains
     tm = TruthModel(orbit, frame="rectilinear", **(truth_options or {}))
+    settings = getattr(scenario, "extensions", {}).get("truth")
+    if tm.perturbed or (settings is not None and settings.terms):
+        raise ScenarioError(
+            "closed-loop glideslope flights run in the two-body truth model only (the perturbed model integrates"
+            " the target with the chaser and has no guidance loop yet); remove the [truth] terms to fly the laws",
+            field="truth")
     th, w = prob.theta, prob.omega
     off = np.asarray(prob.offset, dtype=float)
     e_r = np.array([math.cos(th), math.sin(th)])  # (x, z)
