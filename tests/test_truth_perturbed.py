@@ -137,7 +137,7 @@ def test_drag_lowers_the_semi_major_axis_at_the_analytic_rate():
     ref = solve_ivp(rate, (0, span), [a0], rtol=1e-10, t_eval=times).y[0]
     decay, decay_ref = a0 - a[-1], a0 - ref[-1]
     assert decay_ref > 50.0  # metres: the test measures something
-    assert abs(decay - decay_ref) < 2e-3 * decay_ref
+    assert abs(decay - decay_ref) < 1e-5 * decay_ref  # measured 1.7e-7
     # The chaser (half the ballistic coefficient) decays about twice as fast: differential drag.
     Xc = X + tr.relative
     ac = 1.0 / (2.0 / np.linalg.norm(Xc[:, :3], axis=1) - np.sum(Xc[:, 3:] ** 2, axis=1) / MU_EARTH)
