@@ -24,6 +24,7 @@ Earth of the WGS 84 equatorial radius: the table's own altitude convention is sp
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
@@ -59,9 +60,11 @@ ATMOSPHERE = np.array([
     (700, 3.614e-14, 88.667), (800, 1.170e-14, 124.64), (900, 5.245e-15, 181.05), (1000, 3.019e-15, 268.00),
 ])
 
-_H0 = ATMOSPHERE[:, 0] * 1000.0
-_RHO0 = ATMOSPHERE[:, 1]
-_HS = ATMOSPHERE[:, 2] * 1000.0
+# Plain lists: density() is called twice per right-hand side of the truth model, where a scalar bisect and
+# math.exp cost a fraction of numpy's per-call overhead.
+_H0 = [float(h) * 1000.0 for h in ATMOSPHERE[:, 0]]
+_RHO0 = [float(r) for r in ATMOSPHERE[:, 1]]
+_HS = [float(h) * 1000.0 for h in ATMOSPHERE[:, 2]]
 
 
 def density(h: float) -> float:
@@ -69,5 +72,5 @@ def density(h: float) -> float:
 
     Above 1000 km the last band continues (ρ < 3e-15 kg/m³); below 0 the sea-level band.
     """
-    k = max(0, int(np.searchsorted(_H0, h, side="right")) - 1)
-    return float(_RHO0[k] * math.exp(-(h - _H0[k]) / _HS[k]))
+    k = max(0, bisect_right(_H0, h) - 1)
+    return _RHO0[k] * math.exp(-(h - _H0[k]) / _HS[k])
