@@ -238,3 +238,15 @@ def test_cli_truth_option_overrides_the_table(capsys):
     assert main(["verify", PERTURBED, "--truth", "j2,dragg"]) == 2
     err = capsys.readouterr().err
     assert "--truth" in err and "dragg" in err and "drag" in err
+
+
+def test_atmosphere_table_is_continuous_at_its_printed_precision():
+    """Vallado's bands are fitted to meet: each band's exponential reaches the next band's ρ₀ (a mistyped digit
+    would break it).  Measured: within 1e-4 everywhere but the sea-level band (1.4e-3)."""
+    from rpoplan.dynamics._gravity import ATMOSPHERE, density
+
+    for (h0, r0, H), (h1, r1, _) in zip(ATMOSPHERE[:-1], ATMOSPHERE[1:]):
+        assert abs(r0 * math.exp(-(h1 - h0) / H) / r1 - 1) < 2e-3, h0
+        assert density(h1 * 1000.0) == pytest.approx(r1, rel=1e-15)
+        assert density(h1 * 1000.0 - 1e-6) == pytest.approx(r1, rel=2e-3)
+    assert density(400e3) == 3.725e-12  # Table 8-4, as printed
