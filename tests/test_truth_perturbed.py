@@ -209,9 +209,32 @@ def test_iterative_targeting_converges_in_j2_and_drag():
     res = iterate(sc)
     assert res.converged and res.iterations <= 8
     assert max(abs(m.miss) for m in res.corrected.misses if m.unit == "ft") < 3.3e-3
-    with pytest.raises(ScenarioError) as e:
-        verify(sc, acceleration="truth")
-    assert e.value.field == "acceleration"
+    tr = iterate(sc, acceleration="truth")  # co-elliptic in the perturbed truth: its z̈ vanishes at NSR
+    assert tr.converged
+    zdd = next(m for m in tr.corrected.misses if m.label == "zddot@NSR")
+    assert abs(zdd.miss) < 3.3e-3 * sc.omega
+
+
+@pytest.mark.parametrize("frame", ["curvilinear", "rectilinear"])
+def test_perturbed_acceleration_reduces_to_the_two_body_one(frame):
+    """With a zero J2 coefficient, the differentiated trajectory's acceleration is the closed-form two-body
+    relative acceleration (rpoplan.verify.relative_acceleration, its own formulas)."""
+    from rpoplan.verify import relative_acceleration
+
+    orbit = KeplerOrbit(R_EARTH + 800e3, 0.05, theta0=0.3)
+    p = Perturbations(("j2",), inclination=0.8, node_angle=0.2, zonal=((2, 0.0),))
+    tm = TruthModel(orbit, frame=frame, perturbations=p)
+    t = 2500.0
+    tr = tm.propagate(0.0, [-40e3, 2e3, 3e3, 10.0, -1.0, 2.0], [t])
+    a = tm.acceleration(t, tr.target[0], tr.relative[0])
+    ref = relative_acceleration(orbit, tr.states[0], frame, t=t)
+    assert np.allclose(a, ref, rtol=0, atol=1e-11)
+    assert np.abs(ref).max() > 1e-3  # a 40-km separation: the comparison has digits to lose
+    # With J2 the acceleration differs from the two-body one by the differential J2 (~1e-5 m/s² here).
+    tm2 = TruthModel(orbit, frame=frame, perturbations=Perturbations(("j2",), inclination=0.8, node_angle=0.2))
+    tr2 = tm2.propagate(0.0, [-40e3, 2e3, 3e3, 10.0, -1.0, 2.0], [t])
+    assert np.abs(tm2.acceleration(t, tr2.target[0], tr2.relative[0])
+                  - relative_acceleration(orbit, tr2.states[0], frame, t=t)).max() > 1e-7
 
 
 PERTURBED = str(PROBLEMS / "perturbed-leo-numerical-example.toml")

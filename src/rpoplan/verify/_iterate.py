@@ -193,8 +193,8 @@ def iterate(
         raise ScenarioError(f"fd_step must be > 0, got {fd_step!r}", field="fd_step")
 
     def residual(dv: np.ndarray) -> np.ndarray:
-        states, _, _, _ = _evaluate(sc, truth, system.dv_vectors(dv))
-        return _residuals(sc, truth, states, acceleration)
+        states, _, _, traj = _evaluate(sc, truth, system.dv_vectors(dv))
+        return _residuals(sc, truth, states, acceleration, traj)
 
     cw_result = verify(plan, truth=truth, acceleration=acceleration)
     dv = np.array(plan.components, dtype=float)

@@ -471,10 +471,46 @@ class TruthModel:
                 E, R, _, _ = self._target_frame(y[0:6], acc, b_t)
                 M = _impulse_basis(E @ y[6:9], float(R), self.frame)
                 y[9:12] += E.T @ (M @ dv[k])
+        states = self._to_lvc(out, acc, b_t)
+        return TruthTrajectory(times=times, states=states, relative=out[:, 6:12], frame=self.frame, n_rhs=n_rhs,
+                               target=out[:, 0:6])
+
+    def _to_lvc(self, out, acc, b_t):
+        """Rows [r_t, v_t, ρ, ρ̇] (equatorial) → LVC states in the target's osculating frame."""
         E, R, Rd, Om = self._target_frame(out[:, 0:6], acc, b_t)
         rel = out[:, 6:12]
         p = np.einsum("...ij,...j->...i", E, rel[:, 0:3])
         w = np.einsum("...ij,...j->...i", E, rel[:, 3:6] - np.cross(Om, rel[:, 0:3]))
-        states = _basis_to_lvc(p, w, R, self.frame, Rd)
-        return TruthTrajectory(times=times, states=states, relative=rel, frame=self.frame, n_rhs=n_rhs,
-                               target=out[:, 0:6])
+        return _basis_to_lvc(p, w, R, self.frame, Rd)
+
+    #: Step of the central differences of :meth:`acceleration`, s.
+    ACCELERATION_STEP = 2.0
+
+    def acceleration(self, t: float, target, relative) -> np.ndarray:
+        """The coasting acceleration [ẍ, ÿ, z̈] (m/s²) of the LVC state at ``t`` in the perturbed model.
+
+        The time derivative of the LVC velocity along the coasting trajectory through the target state
+        ``target`` [r_t, v_t] and the chaser's ``relative`` [ρ, ρ̇] (equatorial, as in
+        :attr:`TruthTrajectory.target` and ``.relative``): central differences of the propagated velocity at
+        steps h and 2h (h = :attr:`ACCELERATION_STEP`), Richardson-extrapolated (error O(h⁴ ω⁵ L), below 1e-13
+        m/s² at LEO rates and 100-km separations; rounding ~1e-13 m/s²).
+        """
+        if not self.perturbed:
+            raise ScenarioError("TruthModel.acceleration is for a perturbed model; use relative_acceleration",
+                                field="perturbations")
+        rhs, _, acc, b_t = self._rhs_perturbed()
+        y0 = np.concatenate([np.asarray(target, dtype=float), np.asarray(relative, dtype=float)])
+        h = self.ACCELERATION_STEP
+        atol = np.array(([self.atol_position] * 3 + [self.atol_velocity] * 3) * 2)
+        ts = np.array([-2 * h, -h, h, 2 * h]) + t
+        rows = np.empty((4, 12))
+        for side in (-1.0, 1.0):
+            sol = solve_ivp(rhs, (t, t + 2 * side * h), y0, method=self.method, rtol=self.rtol, atol=atol,
+                            dense_output=True)
+            for j, tj in enumerate(ts):
+                if (tj - t) * side > 0:
+                    rows[j] = sol.sol(tj)
+        v = self._to_lvc(rows, acc, b_t)[:, 3:6]
+        d1 = (v[2] - v[1]) / (2 * h)
+        d2 = (v[3] - v[0]) / (4 * h)
+        return (4.0 * d1 - d2) / 3.0

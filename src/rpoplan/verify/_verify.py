@@ -236,31 +236,31 @@ def _check_acceleration(acceleration: str) -> str:
     if acceleration not in ACCELERATIONS:
         raise ScenarioError(
             f"unknown acceleration {acceleration!r}; use 'cw' (the PVA rows of Dannemiller eq. 10 applied to the"
-            " truth state) or 'truth' (the two-body acceleration of that state)",
+            " truth state) or 'truth' (the truth model's acceleration of that state)",
             field="acceleration",
         )
     return acceleration
 
 
-def _values(scenario: Scenario, truth: TruthModel, states: np.ndarray, acceleration: str) -> np.ndarray:
-    """Row values c_i · s_i, with acceleration rows replaced by the two-body acceleration if asked."""
+def _values(scenario: Scenario, truth: TruthModel, states: np.ndarray, acceleration: str, traj=None) -> np.ndarray:
+    """Row values c_i · s_i, with acceleration rows replaced by the truth model's acceleration if asked (with
+    perturbations: :meth:`TruthModel.acceleration`, from the trajectory ``traj`` whose first rows are ``states``)."""
     vals = np.array([c.row @ s for c, s in zip(scenario.constraints, states)], dtype=float)
-    if acceleration == "truth" and truth.perturbed and any(c.key in ACCEL_KEYS for c in scenario.constraints):
-        raise ScenarioError(
-            f"acceleration='truth' evaluates the two-body acceleration of the truth state, not the"
-            f" {truth.perturbations.label()} one; use acceleration='cw' (the linear rows of the truth state) with a"
-            " perturbed truth model", field="acceleration")
     if acceleration == "truth":
         k = LENGTH_UNITS[scenario.length_unit]
         for i, c in enumerate(scenario.constraints):
             if c.key in ACCEL_KEYS:
-                a = relative_acceleration(truth.orbit, states[i] * k, truth.frame, t=c.time) / k
+                if truth.perturbed:
+                    a = truth.acceleration(c.time, traj.target[i], traj.relative[i]) / k
+                else:
+                    a = relative_acceleration(truth.orbit, states[i] * k, truth.frame, t=c.time) / k
                 vals[i] = a[ACCEL_KEYS.index(c.key)]
     return vals
 
 
-def _residuals(scenario: Scenario, truth: TruthModel, states: np.ndarray, acceleration: str) -> np.ndarray:
-    vals = _values(scenario, truth, states, acceleration)
+def _residuals(scenario: Scenario, truth: TruthModel, states: np.ndarray, acceleration: str,
+               traj=None) -> np.ndarray:
+    vals = _values(scenario, truth, states, acceleration, traj)
     return vals - np.array([c.value for c in scenario.constraints], dtype=float)
 
 
@@ -287,9 +287,9 @@ def verify(
     acceleration : {"cw", "truth"}
         How acceleration constraints are evaluated: ``cw`` — the constraint's
         PVA row applied to the truth state (the linear functional the plan was
-        solved for); ``truth`` — the two-body acceleration of the truth state
-        (:func:`rpoplan.verify.relative_acceleration`), e.g. true
-        co-ellipticity for ``zddot = 0``.
+        solved for); ``truth`` — the truth model's acceleration of the truth state
+        (two-body: :func:`rpoplan.verify.relative_acceleration`; with perturbations
+        :meth:`TruthModel.acceleration`), e.g. true co-ellipticity for ``zddot = 0``.
 
     Returns
     -------
@@ -301,7 +301,7 @@ def verify(
     vecs = np.array([b.dv for b in plan.burns]).reshape(-1, 3)
     _check_acceleration(acceleration)
     states, s_final, t_final, traj = _evaluate(sc, truth, vecs)
-    vals = _values(sc, truth, states, acceleration)
+    vals = _values(sc, truth, states, acceleration, traj)
     misses = []
     for c, s, v in zip(sc.constraints, states, vals):
         ach = float(c.achieved(s)) if c.key in ANGLE_KEYS else float(v)
@@ -311,6 +311,6 @@ def verify(
         )
     s_cw = propagate(sc.model, sc.t0, sc.s0, [t_final], [b.time for b in sc.burns], list(vecs))[0]
     return VerificationResult(
-        plan=plan, truth=truth, misses=tuple(misses), residuals=_residuals(sc, truth, states, acceleration),
+        plan=plan, truth=truth, misses=tuple(misses), residuals=_residuals(sc, truth, states, acceleration, traj),
         final_time=t_final, final_state=s_final, final_state_cw=s_cw, info={"n_rhs": traj.n_rhs, "acceleration": acceleration},
     )
