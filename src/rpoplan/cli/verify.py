@@ -153,7 +153,8 @@ def run(args) -> int:
     if args.quiet:
         return 0
     u = sc.length_unit
-    lin = {"cw": "CW", "yamanaka-ankersen": "YA", "schweighart-sedwick": "SS"}.get(sc.model.name, sc.model.name)
+    lin = {"cw": "CW", "yamanaka-ankersen": "YA", "schweighart-sedwick": "SS",
+           "koenig-j2": "KGD"}.get(sc.model.name, sc.model.name)
     ecc = f", e = {sc.target.eccentricity:g}" if sc.target.eccentricity else ""
     print(f"{sc.name}  [{truth.perturbations.label()} truth model{ecc}, {args.frame} frame, μ = {sc.target.mu:.10g} m³/s²]", file=out)
     _burn_table(f"{lin} plan ({'exact MM_CW_TGT' if args.method == 'exact' else args.method})", cw.burns, u, out)

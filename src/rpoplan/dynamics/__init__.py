@@ -5,13 +5,15 @@ Frame: x along the target's velocity (downrange), z radial toward the Earth
 The lowest layer of rpoplan: it imports nothing but the error types.  Every layer
 above talks to the dynamics through a :class:`RelativeModel` (the model seam,
 :mod:`._model`); Clohessy–Wiltshire is :class:`CWModel`, Yamanaka–Ankersen (an elliptic target,
-:mod:`._ya`, with Kepler's equation in :mod:`._kepler`) :class:`YAModel`, Schweighart–Sedwick (a circular target under J2, :mod:`._ss`) :class:`SSModel`.
+:mod:`._ya`, with Kepler's equation in :mod:`._kepler`) :class:`YAModel`, Schweighart–Sedwick (a circular target under J2, :mod:`._ss`) :class:`SSModel`, Koenig–Guffanti–D'Amico
+(J2 in relative orbital elements, any eccentricity, :mod:`._koenig`) :class:`KoenigModel`.
 """
 
 from ._cw import DOWNRANGE_LIMIT, LINEAR_LIMIT, LINEAR_WARN, check_mean_motion, cw_stm, pva, system_matrix
 from ._kepler import check_eccentricity
 from ._model import DYNAMICS, CWModel, RelativeModel, as_model
 from ._propagate import constraint_states, propagate
+from ._koenig import KoenigModel, koenig_roe_stm, roe_to_lvlh_matrix, secular_rates
 from ._ss import SSModel, ss_constants, ss_inplane
 from ._ya import YAModel, ya_stm, ya_transformed
 
@@ -19,4 +21,5 @@ __all__ = [
     "CWModel", "DOWNRANGE_LIMIT", "LINEAR_LIMIT", "LINEAR_WARN", "RelativeModel", "as_model", "check_mean_motion",
     "constraint_states", "cw_stm", "propagate", "pva", "system_matrix", "YAModel", "ya_stm", "ya_transformed",
     "DYNAMICS", "check_eccentricity", "SSModel", "ss_constants", "ss_inplane",
+    "KoenigModel", "koenig_roe_stm", "roe_to_lvlh_matrix", "secular_rates",
 ]

@@ -27,7 +27,7 @@ asks which model it holds.  A model provides:
 Models are frozen dataclasses, hashable by value (they key memoised
 transition matrices).  Clohessy–Wiltshire is :class:`CWModel`,
 Yamanaka–Ankersen :class:`rpoplan.dynamics.YAModel`, Schweighart–Sedwick (J2)
-:class:`rpoplan.dynamics.SSModel`.
+:class:`rpoplan.dynamics.SSModel`, Koenig–Guffanti–D'Amico (J2, any e) :class:`rpoplan.dynamics.KoenigModel`.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from ._cw import check_mean_motion, cw_stm, pva
 __all__ = ["RelativeModel", "CWModel", "as_model", "DYNAMICS"]
 
 #: The models' names, as in a scenario's ``[target] dynamics`` and in ``--json``.
-DYNAMICS = ("cw", "yamanaka-ankersen", "schweighart-sedwick")
+DYNAMICS = ("cw", "yamanaka-ankersen", "schweighart-sedwick", "koenig-j2")
 
 #: Largest number of doubles in one block of :meth:`RelativeModel.superpose` (≈ 32 MB).
 BLOCK_ELEMENTS = 4_000_000

@@ -19,7 +19,7 @@ import numpy as np
 
 from .._errors import ScenarioError, suggest
 from .._units import BODIES, MU_EARTH
-from ..dynamics import DYNAMICS, CWModel, RelativeModel, SSModel, YAModel, check_eccentricity
+from ..dynamics import DYNAMICS, CWModel, KoenigModel, RelativeModel, SSModel, YAModel, check_eccentricity
 
 __all__ = [
     "Target",
@@ -86,9 +86,10 @@ class Target:
         The target's true anomaly at ``epoch``, rad (its argument of latitude for a circular orbit).
     epoch : float
         Epoch of ``true_anomaly``, s (a scenario's ``[initial] time``).
-    dynamics : {"cw", "yamanaka-ankersen", "schweighart-sedwick"}
+    dynamics : {"cw", "yamanaka-ankersen", "schweighart-sedwick", "koenig-j2"}
         The relative-motion model: Clohessy–Wiltshire (circular targets only), Yamanaka–Ankersen (any
-        e < 1; at e = 0 it reproduces CW) or Schweighart–Sedwick (J2, circular targets; needs the inclination).
+        e < 1; at e = 0 it reproduces CW), Schweighart–Sedwick (J2, circular targets) or Koenig–Guffanti–D'Amico
+        (J2, any e < 1, inclined orbits); the J2 models need the inclination.
     inclination : float or None
         Inclination to the body's equator, rad (None: not given; the J2 model and a perturbed truth need it).
     raan, argument_of_perigee : float
@@ -130,6 +131,10 @@ class Target:
                 raise ScenarioError(
                     "dynamics = \"schweighart-sedwick\" (J2) needs the target's inclination; give [target]"
                     " inclination_deg (e.g. 51.6)", field="target.inclination_deg")
+        if self.dynamics == "koenig-j2" and self.inclination is None:
+            raise ScenarioError(
+                "dynamics = \"koenig-j2\" needs the target's inclination; give [target] inclination_deg (e.g. 51.6)",
+                field="target.inclination_deg")
 
     @property
     def model(self) -> RelativeModel:
@@ -139,6 +144,10 @@ class Target:
         if m is None:
             if self.dynamics == "cw":
                 m = CWModel(self.omega, self.radius_m, t_ref=self.epoch - self.true_anomaly / self.omega)
+            elif self.dynamics == "koenig-j2":
+                m = KoenigModel(self.radius_m, self.eccentricity, self.inclination, self.mu, t_ref=self.epoch,
+                                theta_ref=self.true_anomaly, raan=self.raan,
+                                argument_of_perigee=self.argument_of_perigee)
             elif self.dynamics == "schweighart-sedwick":
                 m = SSModel(self.omega, self.radius_m, self.inclination, t_ref=self.epoch,
                             theta_ref=self.true_anomaly, argument_of_perigee=self.argument_of_perigee)

@@ -102,8 +102,8 @@ def _parse_target(raw: Any, unit: str, t0: float = 0.0) -> Target:
     if not isinstance(dynamics, str) or dynamics not in DYNAMICS:
         raise ScenarioError(
             f"unknown dynamics {dynamics!r}{suggest(str(dynamics), DYNAMICS)}; use \"cw\" (Clohessy–Wiltshire,"
-            " circular targets), \"yamanaka-ankersen\" (any eccentricity < 1) or \"schweighart-sedwick\" (J2,"
-            " circular targets)", field="target.dynamics")
+            " circular targets), \"yamanaka-ankersen\" (any eccentricity < 1), \"schweighart-sedwick\" (J2,"
+            " circular targets) or \"koenig-j2\" (J2, any eccentricity)", field="target.dynamics")
     which = _exactly_one(t, _TARGET_SIZE, "target")
     v = _number(t[which], f"target.{which}")
     if which == "altitude" and e > 0.0:
