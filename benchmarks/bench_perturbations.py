@@ -62,24 +62,27 @@ def assembly_rows() -> list:
     from rpoplan.assembly import assemble
 
     cw_doc = _doc("dannemiller-numerical-example.toml")
-    ss_doc = copy.deepcopy(cw_doc)
-    ss_doc["target"].update({"inclination_deg": 51.6, "dynamics": "schweighart-sedwick"})
-    ratios, tc, ts = [], [], []
-    for _ in range(7):
-        cws = [rpoplan.Scenario.from_dict(cw_doc) for _ in range(200)]
-        sss = [rpoplan.Scenario.from_dict(ss_doc) for _ in range(200)]
-        t0 = time.perf_counter()
-        for s in cws:
-            assemble(s)
-        t1 = time.perf_counter()
-        for s in sss:
-            assemble(s)
-        t2 = time.perf_counter()
-        c, y = (t1 - t0) / 200, (t2 - t1) / 200
-        tc.append(c), ts.append(y), ratios.append(y / c)
-    return [("SS assembly of the numerical example (freshly parsed)", f"{np.median(ts) * 1e6:.0f} µs",
-             f"CW assembly {np.median(tc) * 1e6:.0f} µs",
-             f"{np.median(ratios):.2f}× (range {min(ratios):.2f}–{max(ratios):.2f})", "≤ 5× (issue, for Koenig)")]
+    rows = []
+    for label, dyn, target in (("SS", "schweighart-sedwick", "≤ 5×"), ("Koenig J2", "koenig-j2", "≤ 5× (issue)")):
+        doc = copy.deepcopy(cw_doc)
+        doc["target"].update({"inclination_deg": 51.6, "dynamics": dyn})
+        ratios, tc, ts = [], [], []
+        for _ in range(7):
+            cws = [rpoplan.Scenario.from_dict(cw_doc) for _ in range(100)]
+            sss = [rpoplan.Scenario.from_dict(doc) for _ in range(100)]
+            t0 = time.perf_counter()
+            for s in cws:
+                assemble(s)
+            t1 = time.perf_counter()
+            for s in sss:
+                assemble(s)
+            t2 = time.perf_counter()
+            c, y = (t1 - t0) / 100, (t2 - t1) / 100
+            tc.append(c), ts.append(y), ratios.append(y / c)
+        rows.append((f"{label} assembly of the numerical example (freshly parsed)", f"{np.median(ts) * 1e6:.0f} µs",
+                     f"CW assembly {np.median(tc) * 1e6:.0f} µs",
+                     f"{np.median(ratios):.2f}× (range {min(ratios):.2f}–{max(ratios):.2f})", target))
+    return rows
 
 
 # --------------------------------------------------------------------------- the miss table
@@ -107,8 +110,8 @@ def miss_rows() -> list:
     from rpoplan.verify import TruthModel, iterate, verify
 
     rows = []
-    for orbit, target, models in (("LEO 420 km, i = 51.6°", LEO, ("cw", "schweighart-sedwick")),
-                                  ("e = 0.1, perigee 500 km, i = 63.4°", ECC, ("yamanaka-ankersen",))):
+    for orbit, target, models in (("LEO 420 km, i = 51.6°", LEO, ("cw", "schweighart-sedwick", "koenig-j2")),
+                                  ("e = 0.1, perigee 500 km, i = 63.4°", ECC, ("yamanaka-ankersen", "koenig-j2"))):
         for revs in (1.25, 5.25, 15.25):
             for model in models:
                 sc = rpoplan.Scenario.from_dict(_rendezvous(target, model, revs))
@@ -126,9 +129,9 @@ def miss_rows() -> list:
 
 
 def formation_rows() -> list:
-    """SS and CW predictions of 1-km formations against the J2 truth after 10 revolutions (|Δr|, m), and the
+    """SS, Koenig and CW predictions of 1-km formations against the J2 truth after 10 revolutions (|Δr|, m), and the
     truth's no-drift ẋ₀/(2n z₀) of a 500-m radial offset, against SS's c and CW's 1."""
-    from rpoplan.dynamics import CWModel, SSModel
+    from rpoplan.dynamics import CWModel, KoenigModel, SSModel
     from rpoplan.verify import CircularOrbit, TruthModel
     from rpoplan.verify._forces import Perturbations
 
@@ -139,8 +142,9 @@ def formation_rows() -> list:
     rows = []
     for u0 in (0.0, 1.0):
         i = math.radians(51.6)
-        tm = TruthModel(orbit, perturbations=Perturbations(("j2",), inclination=i, node_angle=u0))
+        tm = TruthModel(orbit, frame="rectilinear", perturbations=Perturbations(("j2",), inclination=i, node_angle=u0))
         ss, cw = SSModel(n, r, i, theta_ref=u0), CWModel(n)
+        kg = KoenigModel(r, 0.0, i, orbit.mu, theta_ref=u0)
         for name, s0 in (("along-track 1 km", [1000.0, 0, 0, 0, 0, 0]),
                          ("2:1 ellipse, 1 km", [0, 0, 500.0, 2 * n * 500.0, 0, 0]),
                          ("cross-track 1 km", [0, 1000.0, 0, 0, 0, 0])):
@@ -148,11 +152,12 @@ def formation_rows() -> list:
             x = tm.propagate(0.0, s0, times).states[-1, :3]
             e_ss = float(np.linalg.norm(x - (ss.stm(times[-1], 0.0) @ s0)[:3]))
             e_cw = float(np.linalg.norm(x - (cw.stm(times[-1], 0.0) @ s0)[:3]))
-            rows.append((u0, name, e_ss, e_cw))
+            e_kg = float(np.linalg.norm(x - (kg.stm(times[-1], 0.0) @ s0)[:3]))
+            rows.append((u0, name, e_ss, e_cw, e_kg))
         lo, hi = 2 * n * 500.0 * 0.99, 2 * n * 500.0 * 1.01
         f_lo, f_hi = (tm.propagate(0.0, [0, 0, 500.0, v, 0, 0], times).states[-1, 0] for v in (lo, hi))
         rows.append((u0, "no-drift ẋ₀/(2n z₀), truth", (lo - f_lo * (hi - lo) / (f_hi - f_lo)) / (2 * n * 500.0),
-                     ss.constants["c"]))
+                     ss.constants["c"], None))
     return rows
 
 
@@ -186,16 +191,19 @@ def main() -> int:
         "",
         "## 1-km formations after 10 revolutions in the J2 truth (500 km, i = 51.6°)",
         "",
-        "The linear models propagate the osculating relative state of the truth at t0 (curvilinear frame).",
+        "The linear models propagate the osculating relative state of the truth at t0.",
         "",
-        "| u₀ [rad] | formation | SS error [m] | CW error [m] | CW/SS |",
-        "|---:|---|---:|---:|---:|",
+        "The target starts at the ascending node (u₀ = 0) or one radian later.",
+        "Rectilinear frame (the Koenig model's); its relative state is fed to each model.",
+        "",
+        "| u₀ [rad] | formation | SS error [m] | Koenig error [m] | CW error [m] | CW/SS | CW/Koenig |",
+        "|---:|---|---:|---:|---:|---:|---:|",
     ]
-    for u0, name, a, b in form:
+    for u0, name, a, b, c in form:
         if name.startswith("no-drift"):
-            lines.append(f"| {u0:g} | {name} | {a:.6f} | SS c = {b:.6f}, CW 1 | |")
+            lines.append(f"| {u0:g} | {name} | {a:.6f} | SS c = {b:.6f}, CW 1 | | | |")
         else:
-            lines.append(f"| {u0:g} | {name} | {a:.4g} | {b:.4g} | {b / a:.2f} |")
+            lines.append(f"| {u0:g} | {name} | {a:.4g} | {c:.4g} | {b:.4g} | {b / a:.2f} | {b / c:.2f} |")
     out = ROOT / "benchmarks" / "results" / "perturbations.md"
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
