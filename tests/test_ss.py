@@ -131,3 +131,13 @@ def test_iterative_targeting_in_j2_and_drag_needs_no_more_corrections_than_cw():
     cw = iterate(_scenario(target="inclination_deg = 51.6\n", truth=truth))
     assert ss.converged and cw.converged
     assert ss.iterations <= cw.iterations
+
+
+def test_a_glideslope_table_refuses_a_j2_model():
+    text = (PROBLEMS / "glideslope-vbar-shuttle.toml").read_text()
+    assert "[target]" in text
+    doc = tomllib.loads(text)
+    doc["target"].update({"inclination_deg": 51.6, "dynamics": "schweighart-sedwick"})
+    with pytest.raises(ScenarioError) as e:
+        Scenario.from_dict(doc)
+    assert e.value.field == "target.dynamics" and "glideslope" in str(e.value)

@@ -294,7 +294,12 @@ class KoenigModel(RelativeModel):
         t_to, t_from = np.broadcast_arrays(np.asarray(t_to, dtype=float), np.asarray(t_from, dtype=float))
         _, ex0, ey0, _ = self._elements(t_from)
         P = koenig_roe_stm(t_to - t_from, ex0, ey0, self.inclination, self._rates)
-        out = self._T(t_to) @ P @ np.linalg.inv(self._T(t_from))
+        # T and T⁻¹ once per distinct epoch (a grid's plan check asks for every (time, burn) pair).
+        u, idx = np.unique(np.concatenate([t_to.ravel(), t_from.ravel()]), return_inverse=True)
+        T = self._T(u)
+        Ti = np.linalg.inv(T)
+        k = t_to.size
+        out = T[idx[:k]].reshape(t_to.shape + (6, 6)) @ P @ Ti[idx[k:]].reshape(t_from.shape + (6, 6))
         out[t_to == t_from] = np.eye(6)  # Φ(t, t) = I exactly
         return out
 

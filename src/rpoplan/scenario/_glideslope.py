@@ -283,6 +283,11 @@ def parse_glideslope(raw, *, length_unit: str, omega: float, model=None, t0: flo
     """
     if not isinstance(raw, dict):
         raise ScenarioError(f"expected a table, got {type(raw).__name__}", field=field)
+    if model is not None and model.name not in ("cw", "yamanaka-ankersen"):
+        # The laws are CW results and the figures draw them: a J2 model would be reported but not used.
+        raise ScenarioError(
+            f"a [glideslope] approach is solved with Clohessy–Wiltshire (or Yamanaka–Ankersen) dynamics, not"
+            f" {model.name!r}; use dynamics = \"cw\" (or leave it out) for the glideslope", field="target.dynamics")
     for k in raw:
         if k not in GLIDESLOPE_KEYS:
             raise ScenarioError(
