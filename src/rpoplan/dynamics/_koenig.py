@@ -210,15 +210,13 @@ def roe_to_lvlh_matrix(a: float, lam, ex, ey, inclination: float, node, mu: floa
     h = 1e-30
     rc, vc = _state(a, lam, ex, ey, inclination, node, mu)
     si, ci = math.sin(inclination), math.cos(inclination)
-    T = np.empty(lam.shape + (6, 6))
-    for j in range(6):
-        d = np.zeros(6, dtype=complex)
-        d[j] = 1j * h
-        dnode = d[5] / si
-        rd, vd = _state(a * (1.0 + d[0]), lam + d[1] - dnode * ci, ex + d[2], ey + d[3], inclination + d[4],
-                        node + dnode, mu)
-        T[..., :, j] = _lvlh(rc.astype(complex), vc.astype(complex), rd, vd).imag / h
-    return T
+    # The six complex steps at once, along a leading axis.
+    d = (1j * h * np.eye(6)).reshape((6, 6) + (1,) * lam.ndim)
+    dnode = d[5] / si
+    rd, vd = _state(a * (1.0 + d[0]), lam + d[1] - dnode * ci, ex + d[2], ey + d[3], inclination + d[4],
+                    node + dnode, mu)
+    cols = _lvlh(rc.astype(complex), vc.astype(complex), rd, vd).imag / h  # (6 steps, ..., 6 components)
+    return np.moveaxis(cols, 0, -1)
 
 
 @dataclass(frozen=True)
@@ -269,6 +267,16 @@ class KoenigModel(RelativeModel):
                                                      theta_ref=self.theta_ref))
         object.__setattr__(self, "_rates", secular_rates(self.a, self.e, i, self.mu, self.j2, self.r_eq))
         object.__setattr__(self, "_M0", float(mean_from_true(self.theta_ref, self.e)))
+        object.__setattr__(self, "_memo", {})
+
+    def __getstate__(self):
+        return {f: getattr(self, f) for f in ("a", "e", "inclination", "mu", "t_ref", "theta_ref", "raan",
+                                              "argument_of_perigee", "j2", "r_eq")}
+
+    def __setstate__(self, state):
+        for k, v in state.items():
+            object.__setattr__(self, k, v)
+        self.__post_init__()
 
     @property
     def mean_motion(self) -> float:
@@ -290,14 +298,36 @@ class KoenigModel(RelativeModel):
         lam, ex, ey, node = self._elements(t)
         return roe_to_lvlh_matrix(self.a, lam, ex, ey, self.inclination, node, self.mu)
 
+    #: Most epochs memoised (then the memo starts afresh): 2 × 36 doubles each, ~60 MB at the limit.
+    MEMO_LIMIT = 100_000
+
+    def _factors(self, u: np.ndarray):
+        """T and T⁻¹ at the distinct epochs ``u`` (sorted), from the memo or computed in one batch."""
+        memo = self._memo
+        missing = [t for t in u.tolist() if t not in memo]
+        if missing:
+            if len(memo) + len(missing) > self.MEMO_LIMIT:
+                memo.clear()
+            T = self._T(np.array(missing))
+            for t, a, b in zip(missing, T, np.linalg.inv(T)):
+                memo[t] = (a, b)
+        pairs = [memo[t] for t in u.tolist()]
+        return np.array([p[0] for p in pairs]).reshape(u.shape + (6, 6)), np.array([p[1] for p in pairs]).reshape(
+            u.shape + (6, 6))
+
+    def prepare(self, epochs) -> None:
+        """Form T and T⁻¹ at these epochs once (a scenario's burn and constraint epochs)."""
+        u = np.unique(np.asarray(epochs, dtype=float).reshape(-1))
+        if u.size:
+            self._factors(u)
+
     def stm(self, t_to, t_from) -> np.ndarray:
         t_to, t_from = np.broadcast_arrays(np.asarray(t_to, dtype=float), np.asarray(t_from, dtype=float))
         _, ex0, ey0, _ = self._elements(t_from)
         P = koenig_roe_stm(t_to - t_from, ex0, ey0, self.inclination, self._rates)
-        # T and T⁻¹ once per distinct epoch (a grid's plan check asks for every (time, burn) pair).
+        # T and T⁻¹ once per distinct epoch (a grid's plan check asks for every (time, burn) pair), memoised.
         u, idx = np.unique(np.concatenate([t_to.ravel(), t_from.ravel()]), return_inverse=True)
-        T = self._T(u)
-        Ti = np.linalg.inv(T)
+        T, Ti = self._factors(u)
         k = t_to.size
         out = T[idx[:k]].reshape(t_to.shape + (6, 6)) @ P @ Ti[idx[k:]].reshape(t_from.shape + (6, 6))
         out[t_to == t_from] = np.eye(6)  # Φ(t, t) = I exactly
