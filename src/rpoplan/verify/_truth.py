@@ -66,8 +66,8 @@ ARCS_PER_REVOLUTION = 8
 
 
 #: Cost of a revolution with perturbations (the target integrated too, zonal terms and drag), in two-body
-#: revolutions (benchmarks/results/perturbations.md: 1.6–2.2× measured).
-PERTURBED_COST = 2.5
+#: revolutions (benchmarks/results/perturbations.md: 1.8× with J2, 2.7× with J2 + drag, 3.4× with J2–J4 + drag).
+PERTURBED_COST = 3.5
 
 
 def propagation_cost(orbit: CircularOrbit, span: float, arcs: int, perturbed: bool = False) -> float:
