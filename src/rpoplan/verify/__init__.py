@@ -3,7 +3,8 @@
 * :class:`CircularOrbit`, :class:`KeplerOrbit`, :func:`lvc_to_inertial`, :func:`inertial_to_lvc`,
   :func:`impulse_axes` — the relative frames (curvilinear LVC, default, or
   rectilinear LVLH) and their exact maps to inertial states.
-* :class:`TruthModel` — two-body propagation with impulsive burns.
+* :class:`TruthModel` — two-body propagation with impulsive burns, optionally with the Earth's J2–J4 and drag
+  (:class:`Perturbations`, docs/perturbations.md).
 * :func:`verify` — a plan's constraint misses in the truth model.
 * :func:`iterate` — iterative targeting with the MM_CW_TGT system as corrector.
 * :func:`simulate_glideslope` — closed-loop RPOP / optimal glideslope flights
@@ -22,6 +23,7 @@ from ._frames import (
     relative_acceleration,
     target_state,
 )
+from ._forces import Perturbations
 from ._glideslope_sim import LAWS, PDGains, SimulationResult, simulate_glideslope
 from ._iterate import JACOBIANS, IterationResult, iterate
 from ._truth import TruthModel, TruthTrajectory
@@ -33,6 +35,7 @@ __all__ = [
     "JACOBIANS",
     "LAWS",
     "PDGains",
+    "Perturbations",
     "SimulationResult",
     "simulate_glideslope",
     "CircularOrbit",
