@@ -254,7 +254,7 @@ class KoenigModel(RelativeModel):
     j2: float = J2
     r_eq: float = R_GRAVITY
     name = "koenig-j2"
-    label = "KGD"  # tables and figures (main's RelativeModel.label)
+    label = "KGD"  # short name in tables and figures
 
     def __post_init__(self):
         i = float(self.inclination)

@@ -160,7 +160,7 @@ class SSModel(RelativeModel):
     j2: float = J2
     r_eq: float = R_GRAVITY
     name = "schweighart-sedwick"
-    label = "SS"  # tables and figures (main's RelativeModel.label)
+    label = "SS"  # short name in tables and figures
 
     def __post_init__(self):
         object.__setattr__(self, "omega", check_mean_motion(self.omega))
