@@ -155,8 +155,8 @@ def test_scenario_selects_the_model_and_refuses_what_it_cannot_do():
 
 
 def test_iterative_targeting_in_j2_and_drag_converges():
-    """Measured on the numerical example: 6 corrections with this model, 5 with CW, 4 with Schweighart–Sedwick
-    (docs/perturbations.md: the criterion "no more than CW" is not met by this model here)."""
+    """Measured on the numerical example: 6 corrections with this model, 5 with CW, 7 with Schweighart–Sedwick
+    (docs/perturbations.md: the criterion "no more than CW" is not met here)."""
     truth = ("[truth]\nj2 = true\ndrag = true\ntarget_ballistic_coefficient = 100.0\n"
              "chaser_ballistic_coefficient = 50.0\n")
     kg = iterate(_scenario(truth=truth))

@@ -43,9 +43,11 @@ def load_bases() -> dict[str, dict]:
 
 BASES = load_bases()
 GLIDE_BASES = tuple(k for k, v in BASES.items() if "glideslope" in v)
-# The oracle re-derives plans with its own Clohessy–Wiltshire algebra, so its bases are circular targets;
-# eccentric targets have their independent checks in test_ya.py (variational equations, Orekit's matrices).
-PLAN_BASES = tuple(k for k, v in BASES.items() if "burn" in v and not v.get("target", {}).get("eccentricity"))
+# The oracle re-derives plans with its own Clohessy–Wiltshire algebra, so its bases are circular targets with
+# CW dynamics; eccentric targets have their independent checks in test_ya.py (variational equations, Orekit's
+# matrices), the J2 models theirs in test_ss.py and test_koenig.py.
+PLAN_BASES = tuple(k for k, v in BASES.items() if "burn" in v and not v.get("target", {}).get("eccentricity")
+                   and v.get("target", {}).get("dynamics", "cw") == "cw")
 
 
 # --------------------------------------------------------------------------------------------- draws

@@ -186,7 +186,8 @@ class SSModel(RelativeModel):
         return {k: getattr(self, "_" + k) for k in ("s", "c", "k", "nu", "g")}
 
     def _u(self, t):
-        return self.argument_of_perigee + self.true_anomaly(t)
+        """The reference's argument of latitude in the model, advancing at k."""
+        return self.argument_of_perigee + self.theta_ref + self._k * (np.asarray(t, dtype=float) - self.t_ref)
 
     def _M(self, u):
         k, g = self._k, self._g
@@ -233,20 +234,22 @@ class SSModel(RelativeModel):
         out[..., 1, 4] = 2.0 * k * g * su * cu / det
         return out
 
+    # The target's kinematics for sampling and event offsets are its Keplerian ones (ω = n, as for CW): a
+    # scenario's "degrees" mean the same epochs whichever model targets it; the STM's own phase u uses k.
     def rate(self, t):
-        return np.full(np.shape(t), self._k) if np.ndim(t) else self._k
+        return np.full(np.shape(t), self.omega) if np.ndim(t) else self.omega
 
     def radius(self, t):
         return np.full(np.shape(t), self.orbit_radius) if np.ndim(t) else self.orbit_radius
 
     def true_anomaly(self, t):
-        return self.theta_ref + self._k * (np.asarray(t, dtype=float) - self.t_ref)
+        return self.theta_ref + self.omega * (np.asarray(t, dtype=float) - self.t_ref)
 
     def epoch_of_anomaly(self, theta):
-        return self.t_ref + (np.asarray(theta, dtype=float) - self.theta_ref) / self._k
+        return self.t_ref + (np.asarray(theta, dtype=float) - self.theta_ref) / self.omega
 
     def after_degrees(self, t: float, degrees: float) -> float:
-        return t + math.radians(degrees) / self._k
+        return t + degrees * (self.period / 360.0)
 
     def _fastest(self) -> float:
         return max(self._k, self.omega * self._c, self.omega)

@@ -383,11 +383,12 @@ class TruthModel:
         return TruthTrajectory(times=times, states=states, relative=rel_out, frame=self.frame, n_rhs=n_rhs)
 
     # ------------------------------------------------------------------ perturbed
-    def initial_target_state(self) -> np.ndarray:
-        """The target's osculating inertial (equatorial) state at the orbit's epoch, m and m/s."""
+    def initial_target_state(self, t0: float | None = None) -> np.ndarray:
+        """The target's osculating inertial (equatorial) state where a propagation starts (t0, default the orbit's
+        epoch): its Keplerian orbit's state at t0, placed by the orientation; m and m/s."""
         o, p = self.orbit, self.perturbations
         Q = rotation_to_inertial(p.inclination, p.raan, p.node_angle)
-        X = target_state(o, o.epoch)
+        X = target_state(o, o.epoch if t0 is None else t0)
         return np.concatenate([Q @ X[0:3], Q @ X[3:6]])
 
     def _rhs_perturbed(self):
@@ -429,7 +430,7 @@ class TruthModel:
 
     def _propagate_perturbed(self, t0, s0, times, bt, dv) -> TruthTrajectory:
         rhs, surface, acc, b_t = self._rhs_perturbed()
-        X = self.initial_target_state()
+        X = self.initial_target_state(t0)
         E, R, Rd, Om = self._target_frame(X, acc, b_t)
         p, w = _lvc_to_basis(s0, float(R), self.frame, float(Rd))
         rho = E.T @ p
