@@ -8,7 +8,7 @@ inclination i, the right ascension of the ascending node Ω and the argument of 
 t0, the last angle is the argument of latitude ω + θ at t0).  From there the target and the chaser are integrated together.
 
 Accelerations (per unit mass), with s = z/r and a_e, Jₙ from :mod:`rpoplan.dynamics._gravity`
-(the gradient of U = −(μ/r)[1 − Σ Jₙ (a_e/r)ⁿ Pₙ(s)], e.g. Vallado 2013, eqs. 8-30, 8-31)::
+(the gradient of U = −(μ/r)[1 − Σ Jₙ (a_e/r)ⁿ Pₙ(s)])::
 
     J2:  −(3/2) J2 μ a_e²/r⁵ [x (1 − 5s²), y (1 − 5s²), z (3 − 5s²)]
     J3:  −(5/2) J3 μ a_e³/r⁷ [x (3z − 7z s²), y (3z − 7z s²), 6z² − 7z² s² − (3/5) r²]
