@@ -1,5 +1,8 @@
 """Mapping between the relative LVC state and inertial states for a circular or elliptic target.
 
+The LVLH state's two forms (``_basis_to_lvc``, ``_lvc_to_basis``) are :mod:`rpoplan.orbits._frames`'s, the
+one home of the relative frames; this module gives the truth model's target orbits and their bases.
+
 Inertial frame
 --------------
 Centred on the body, X-Y plane = the target's orbit plane, Z = the target's
@@ -88,6 +91,8 @@ import numpy as np
 
 from .._errors import ScenarioError
 from ..dynamics import check_eccentricity
+from ..orbits._frames import RELATIVE_FRAMES, check_relative_frame
+from ..orbits._frames import _basis_to_lvc, _dot, _lvc_to_basis, _omega_cross, _spherical_axes
 from ..dynamics._kepler import eccentric_from_mean, mean_from_true, true_from_eccentric
 from ..scenario._validate import positive
 from .._units import BODIES, MU_EARTH, R_EARTH, radius_from_mean_motion
@@ -104,19 +109,13 @@ __all__ = [
     "relative_acceleration",
 ]
 
-#: Accepted values of ``frame``.
-FRAMES = ("curvilinear", "rectilinear")
+#: Accepted values of ``frame`` (the LVLH state's two forms, :data:`rpoplan.orbits.RELATIVE_FRAMES`).
+FRAMES = RELATIVE_FRAMES
 
 
 def check_frame(frame: str) -> str:
     """Return ``frame`` or raise naming the accepted values."""
-    if frame not in FRAMES:
-        raise ScenarioError(
-            f"unknown frame {frame!r} ({type(frame).__name__}); use 'curvilinear' (Dannemiller's LVC, default)"
-            " or 'rectilinear' (LVLH)",
-            field="frame",
-        )
-    return frame
+    return check_relative_frame(frame, "frame")
 
 
 @dataclass(frozen=True)
@@ -333,90 +332,6 @@ def target_state(orbit, t) -> np.ndarray:
     out = np.empty(E.shape[:-2] + (6,))
     out[..., 0:3] = R * E[..., 0, :]
     out[..., 3:6] = R * w * E[..., 1, :] + Rd * E[..., 0, :]
-    return out
-
-
-def _spherical_axes(dl, phi):
-    """e_r, e_λ, e_φ of the chaser in the target basis, each shape (..., 3)."""
-    cl, sl, cp, sp = np.cos(dl), np.sin(dl), np.cos(phi), np.sin(phi)
-    zero = np.zeros_like(dl)
-    e_r = np.stack([cp * cl, cp * sl, sp], axis=-1)
-    e_l = np.stack([-sl, cl, zero], axis=-1)
-    e_p = np.stack([-sp * cl, -sp * sl, cp], axis=-1)
-    return e_r, e_l, e_p
-
-
-def _dot(a, b):
-    return np.sum(a * b, axis=-1)
-
-
-# --------------------------------------------------------------------------- relative (basis) <-> LVC
-def _basis_to_lvc(p: np.ndarray, w: np.ndarray, R, frame: str, Rd=0.0) -> np.ndarray:
-    """(p, w) in the target basis → LVC state [x, y, z, ẋ, ẏ, ż], shape (..., 6); R, Ṙ the target's radius and
-    radial rate (curvilinear: module docstring)."""
-    out = np.empty(p.shape[:-1] + (6,))
-    if frame == "rectilinear":
-        out[..., 0], out[..., 1], out[..., 2] = p[..., 1], p[..., 2], -p[..., 0]
-        out[..., 3], out[..., 4], out[..., 5] = w[..., 1], w[..., 2], -w[..., 0]
-        return out
-    a = R + p[..., 0]
-    b, c = p[..., 1], p[..., 2]
-    hxy = np.hypot(a, b)  # r cos φ
-    r = np.hypot(hxy, c)
-    dl = np.arctan2(b, a)
-    phi = np.arctan2(c, hxy)
-    e_r, e_l, e_p = _spherical_axes(dl, phi)
-    out[..., 0] = R * dl
-    out[..., 1] = R * phi
-    out[..., 2] = -(_dot(p, p) + 2.0 * R * p[..., 0]) / (r + R)  # R − r without cancellation
-    # The chaser's velocity in the rotating frame is Ṙ r̂ + w (r̂ = (1, 0, 0) here): its spherical rates are
-    # r cos φ (λ̇ − θ̇) = w·e_λ − Ṙ sin Δλ,  r φ̇ = w·e_φ − Ṙ sin φ cos Δλ,  ṙ = w·e_r + Ṙ cos φ cos Δλ.
-    out[..., 3] = R * (_dot(w, e_l) - Rd * np.sin(dl)) / hxy + Rd * dl
-    out[..., 4] = R * (_dot(w, e_p) - Rd * np.sin(phi) * np.cos(dl)) / r + Rd * phi
-    # ż = Ṙ − ṙ = Ṙ (1 − cos φ cos Δλ) − w·e_r, the bracket without cancellation.
-    omc = 2.0 * np.sin(0.5 * phi) ** 2 + 2.0 * np.cos(phi) * np.sin(0.5 * dl) ** 2
-    out[..., 5] = Rd * omc - _dot(w, e_r)
-    return out
-
-
-def _lvc_to_basis(s: np.ndarray, R, frame: str, Rd=0.0) -> tuple[np.ndarray, np.ndarray]:
-    """LVC state → (p, w) in the target basis (R, Ṙ the target's radius and radial rate)."""
-    p = np.empty(s.shape[:-1] + (3,))
-    w = np.empty_like(p)
-    if frame == "rectilinear":
-        p[..., 0], p[..., 1], p[..., 2] = -s[..., 2], s[..., 0], s[..., 1]
-        w[..., 0], w[..., 1], w[..., 2] = -s[..., 5], s[..., 3], s[..., 4]
-        return p, w
-    x, y, z = s[..., 0], s[..., 1], s[..., 2]
-    if np.any(z >= R) or np.any(np.abs(y) >= 0.5 * math.pi * R) or np.any(np.abs(x) > math.pi * R):
-        raise ScenarioError(
-            "curvilinear state outside the coordinates' domain (need z < R, |y| < πR/2, |x| ≤ πR,"
-            f" R = {R:.6g} m); check the state and its unit",
-            field="state",
-        )
-    dl, phi = x / R, y / R
-    r = R - z
-    cp = np.cos(phi)
-    e_r, e_l, e_p = _spherical_axes(dl, phi)
-    p[..., 0] = -z * cp * np.cos(dl) - R * (2.0 * np.sin(0.5 * phi) ** 2 + 2.0 * cp * np.sin(0.5 * dl) ** 2)
-    p[..., 1] = r * cp * np.sin(dl)
-    p[..., 2] = r * np.sin(phi)
-    # Spherical rates (module docstring), then w = (velocity in the rotating frame) − Ṙ r̂.
-    rdot = Rd - s[..., 5]
-    w[...] = (
-        rdot[..., None] * e_r
-        + (r * cp * (s[..., 3] - Rd * dl) / R)[..., None] * e_l
-        + (r * (s[..., 4] - Rd * phi) / R)[..., None] * e_p
-    )
-    w[..., 0] -= Rd
-    return p, w
-
-
-def _omega_cross(p: np.ndarray, omega) -> np.ndarray:
-    """Ω × ρ in the target basis, Ω = ω ĥ = −ω ŷ: ω (−p_x, p_r, 0)."""
-    out = np.zeros_like(p)
-    out[..., 0] = -omega * p[..., 1]
-    out[..., 1] = omega * p[..., 0]
     return out
 
 
