@@ -384,6 +384,11 @@ class Scenario(_Picklable):
         File the scenario was read from.
     description : str
         Free text from the file (empty when not given).
+    epoch : datetime.datetime or None
+        UTC epoch of t = 0 (the TOML's ``epoch``); event times are seconds from it.
+    orbits : rpoplan.orbits.Orbits or None
+        The absolute orbits the target (and the chaser's s0) came from, at t0: GCRF states, the target's
+        elements, the truth model's axes in GCRF (None for a relative scenario).
     """
 
     name: str
@@ -396,6 +401,8 @@ class Scenario(_Picklable):
     extensions: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
     source: str | None = None
     description: str = ""
+    epoch: Any = None
+    orbits: Any = None
 
     @property
     def omega(self) -> float:
@@ -454,7 +461,9 @@ class Scenario(_Picklable):
         if not np.isfinite(s).all():
             raise ScenarioError("initial state must be finite", field="initial.state")
         s.setflags(write=False)
-        return dataclasses.replace(self, s0=s)
+        # The chaser's inertial state no longer matches a new s0: drop it (the target's orbit stays).
+        orbits = None if self.orbits is None else dataclasses.replace(self.orbits, chaser=None)
+        return dataclasses.replace(self, s0=s, orbits=orbits)
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str | None = None) -> "Scenario":

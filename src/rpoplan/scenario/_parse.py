@@ -43,6 +43,7 @@ from ._validate import epoch as _epoch
 from ._validate import exactly_one as _exactly_one
 from ._validate import number as _number
 from ._validate import string as _string
+from ._absolute import parse_absolute
 from ._dispersion import parse_dispersion
 from ._glideslope import parse_glideslope
 from ._grid import parse_grid
@@ -64,7 +65,8 @@ EXTENSION_TABLES = {
     "dispersion": parse_dispersion,
 }
 
-_TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", "constraint")
+_TOP_KEYS = ("name", "description", "length_unit", "epoch", "relative_frame", "target", "chaser", "initial", "burn",
+             "constraint")
 
 
 # --------------------------------------------------------------------------- parsing
@@ -182,6 +184,15 @@ def _parse_initial(raw: Any, omega: float) -> tuple[float, np.ndarray]:
     s0 = np.array([_number(v, f"initial.state[{i}]") for i, v in enumerate(st)])
     s0.setflags(write=False)
     return t0, s0
+
+
+def _parse_initial_time(raw: Any, omega: float) -> float:
+    """[initial] time alone (the chaser given by [chaser]); 0 without the table."""
+    if raw is None:
+        return 0.0
+    t = _table(raw, "initial")
+    _check_keys(t, ("time", "state"), "initial")
+    return _epoch(_number(t.get("time", 0.0), "initial.time"), "initial.time", omega=omega, what="initial time")
 
 
 _BURN_KEYS = ("name", "time", "after", "seconds", "revolutions", "degrees", "components", "max_dv", "bounds")
@@ -344,14 +355,26 @@ def build(data: Mapping[str, Any], source: str | None) -> Scenario:
     if not isinstance(desc, str):
         raise ScenarioError(f"expected a string, got {desc!r}", field="description")
     has_plan = "burn" in d or "constraint" in d
-    if has_plan and "initial" not in d:
+    if has_plan and "initial" not in d and "chaser" not in d:
         raise ScenarioError("missing required table [initial] (time and state)", field="initial")
-    target = _parse_target(d["target"], unit)
-    if "initial" in d:
+    # Absolute inputs (a UTC epoch, the target's orbit, a [chaser]) give the target and possibly s0 themselves.
+    utc, orbits, target, s0 = parse_absolute(d, unit)
+    if target is None:
+        target = _parse_target(d["target"], unit)
+    if "initial" in d and (s0 is None or "state" in _table(d["initial"], "initial")):
+        if s0 is not None:
+            raise ScenarioError("give the chaser either as [chaser] (an orbit) or as [initial] state, not both",
+                                field="initial.state")
         t0, s0 = _parse_initial(d["initial"], target.omega)
     else:
-        t0, s0 = 0.0, np.zeros(6)
-        s0.setflags(write=False)
+        t0 = _parse_initial_time(d.get("initial"), target.omega)
+        if s0 is None:
+            s0 = np.zeros(6)
+            s0.setflags(write=False)
+    if orbits is not None and t0 != 0.0:
+        raise ScenarioError(
+            f"with an absolute [target] the initial time is the epoch (0 s), got {t0!r} s; move the epoch instead",
+            field="initial.time")
     target = dataclasses.replace(target, epoch=t0)  # the phase keys give the target's anomaly at [initial] time
     burns = _parse_burns(d.get("burn"), t0, target)
     events = {b.name: b.time for b in burns}
@@ -378,4 +401,6 @@ def build(data: Mapping[str, Any], source: str | None) -> Scenario:
         extensions=MappingProxyType(ext),
         source=source,
         description=desc,
+        epoch=utc,
+        orbits=orbits,
     )
