@@ -24,6 +24,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "verify": ("rpoplan.cli.verify", "propagate a plan in two-body dynamics and optionally iterate it to meet the constraints there"),
     "sweep": ("rpoplan.cli.sweep", "run a Monte Carlo dispersion sweep of a scenario's burn plan"),
     "compare": ("rpoplan.cli.compare", "cross-validate a formulation across every installed solver back-end"),
+    "relative": ("rpoplan.cli.relative", "print the target's orbit and the chaser's relative state from absolute inputs"),
 }
 
 

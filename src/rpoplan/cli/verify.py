@@ -30,8 +30,9 @@ def configure(parser) -> None:
     parser.add_argument("--iterate", action="store_true",
                         help="correct the burns until every constraint is met in the two-body model")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--frame", choices=("curvilinear", "rectilinear"), default="curvilinear",
-                        help="relative frame of the plan (default: curvilinear, Dannemiller's LVC)")
+    parser.add_argument("--frame", choices=("curvilinear", "rectilinear"), default=None,
+                        help="relative frame of the plan (default: the scenario's relative_frame, else curvilinear,"
+                        " Dannemiller's LVC)")
     parser.add_argument("--tol", type=float, default=None, metavar="TOL",
                         help="iteration tolerance in the scenario's length unit and per second"
                              " (default: 1 mm and 1 mm/s in that unit)")
@@ -99,6 +100,8 @@ def run(args) -> int:
         raise ScenarioError(f"--solver {args.solver} has no effect with the exact method; add --method min-fuel"
                             " (or min-fuel-l1, min-energy)", field="--solver")
     sc = load_scenario(args.problem)
+    if args.frame is None:
+        args.frame = sc.orbits.relative_frame if sc.orbits is not None else "curvilinear"
     with _common.options_named({"method": "--method", "solver": "--solver"}):
         plan = solve(sc, args.method, **({"solver": args.solver} if args.solver else {}))
     out = sys.stdout

@@ -26,6 +26,12 @@ __all__ = ["perifocal_axes", "elements_to_state", "state_to_elements"]
 _SMALL = 1e-11
 
 
+def _wrap(x: float) -> float:
+    """x in [0, 2π) (a tiny negative angle modulo 2π rounds to 2π itself)."""
+    v = x % (2.0 * math.pi)
+    return 0.0 if v >= 2.0 * math.pi else v
+
+
 def perifocal_axes(i: float, raan: float, argp: float) -> np.ndarray:
     """Columns P, Q, W of the perifocal frame in inertial components: R3(−Ω) R1(−i) R3(−ω).
 
@@ -109,7 +115,7 @@ def state_to_elements(X, mu: float, field: str = "state") -> dict:
     node = np.array([-h[1], h[0], 0.0])
     nn = float(np.linalg.norm(node))
     if nn > _SMALL * hn:
-        raan = math.atan2(node[1], node[0]) % (2 * math.pi)
+        raan = _wrap(math.atan2(node[1], node[0]))
         nhat = node / nn
     else:
         raan, nhat = 0.0, np.array([1.0, 0.0, 0.0])
@@ -118,6 +124,6 @@ def state_to_elements(X, mu: float, field: str = "state") -> dict:
     else:
         e, P = 0.0, nhat
     Q = np.cross(W, P)
-    argp = math.atan2(float(P @ np.cross(W, nhat)), float(P @ nhat)) % (2 * math.pi)
-    nu = math.atan2(float(r @ Q), float(r @ P)) % (2 * math.pi)
+    argp = _wrap(math.atan2(float(P @ np.cross(W, nhat)), float(P @ nhat)))
+    nu = _wrap(math.atan2(float(r @ Q), float(r @ P)))
     return {"a": a, "e": e, "i": i, "raan": raan, "argp": argp, "nu": nu, "axes": np.stack([P, Q, W], axis=1)}

@@ -14,7 +14,7 @@ from ..plans import BurnResult, Plan
 from ..scenario import ACCEL_KEYS, ANGLE_KEYS, STATE_KEYS, Scenario, constraint_unit, load_scenario, wrap_angle
 from .._units import LENGTH_UNITS
 from ..dynamics import propagate
-from ._frames import relative_acceleration
+from ._frames import inertial_to_lvc, relative_acceleration
 from ._truth import TruthModel
 
 __all__ = ["ACCELERATIONS", "Miss", "VerificationResult", "verify", "constraint_units", "row_tolerances"]
@@ -149,7 +149,7 @@ class VerificationResult:
         k = LENGTH_UNITS[sc.length_unit]
         times = np.unique(np.concatenate([np.linspace(sc.t0, self.final_time, max(int(n), 2)),
                                           [b.time for b in self.plan.burns]]))
-        tr = self.truth.propagate(sc.t0, np.asarray(sc.s0) * k, times, [b.time for b in self.plan.burns],
+        tr = self.truth.propagate(sc.t0, truth_start(sc, self.truth), times, [b.time for b in self.plan.burns],
                                   np.array([b.dv for b in self.plan.burns]).reshape(-1, 3) * k)
         return Trajectory(times=tr.times, states=tr.states / k)
 
@@ -214,13 +214,28 @@ def _truth_for(scenario: Scenario, truth: TruthModel | None, frame: str) -> Trut
     return truth
 
 
+def truth_start(scenario: Scenario, truth: TruthModel) -> np.ndarray:
+    """The truth model's initial LVLH state, m and m/s, in its frame.
+
+    A scenario built from absolute orbits starts from the chaser's inertial state itself (rotated into the
+    truth model's axes, ``Orbits.plane_axes``), not from its LVLH state: the same to rounding in the scenario's
+    ``relative_frame``, and the exact state in the other.
+    """
+    o = scenario.orbits
+    if o is None or o.chaser is None:
+        return np.asarray(scenario.s0) * LENGTH_UNITS[scenario.length_unit]
+    Q = o.plane_axes
+    X = np.concatenate([Q.T @ o.chaser[:3], Q.T @ o.chaser[3:]])
+    return inertial_to_lvc(truth.orbit, scenario.t0, X, truth.frame)
+
+
 def _evaluate(scenario: Scenario, truth: TruthModel, dv_vectors: np.ndarray):
     """Truth states (scenario units) at the constraint times and at the final time."""
     k = LENGTH_UNITS[scenario.length_unit]  # metres per unit; speeds scale the same
     tc = [c.time for c in scenario.constraints]
     t_final = max([scenario.t0] + [b.time for b in scenario.burns] + tc)
     traj = truth.propagate(
-        scenario.t0, np.asarray(scenario.s0) * k, tc + [t_final], [b.time for b in scenario.burns],
+        scenario.t0, truth_start(scenario, truth), tc + [t_final], [b.time for b in scenario.burns],
         np.asarray(dv_vectors) * k,
     )
     states = traj.states / k
