@@ -25,6 +25,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("rpoplan.cli.sweep", "run a Monte Carlo dispersion sweep of a scenario's burn plan"),
     "compare": ("rpoplan.cli.compare", "cross-validate a formulation across every installed solver back-end"),
     "relative": ("rpoplan.cli.relative", "print the target's orbit and the chaser's relative state from absolute inputs"),
+    "export": ("rpoplan.cli.export", "write a plan as CCSDS OEM/OPM (inertial ephemerides and maneuvers) and CSV"),
 }
 
 

@@ -63,6 +63,8 @@ class Orbits:
         The LVLH form of the scenario's initial state.
     sources : mapping
         ``target``/``chaser`` → ``"elements"``, ``"state"`` or ``"tle"``.
+    object_ids : mapping
+        ``target``/``chaser`` → the international designator of a TLE (``1998-067A``), else ``UNKNOWN``.
     """
 
     epoch: _dt.datetime
@@ -72,6 +74,7 @@ class Orbits:
     plane_axes: np.ndarray
     relative_frame: str = "curvilinear"
     sources: Mapping[str, str] = field(default_factory=dict)
+    object_ids: Mapping[str, str] = field(default_factory=dict)
 
 
 def _num(t, k, f):
@@ -212,8 +215,21 @@ def resolve_orbits(target: Mapping[str, Any], chaser: Mapping[str, Any] | None, 
     for a_ in (T, C, axes):
         if a_ is not None:
             a_.setflags(write=False)
+    ids = {k: _designator(tab) for k, tab in (("target", target), ("chaser", chaser)) if tab is not None}
     return Orbits(epoch=epoch, target=T, chaser=C, elements=elements, plane_axes=axes, relative_frame=relative_frame,
-                  sources=out)
+                  sources=out, object_ids=ids)
+
+
+def _designator(table: Mapping[str, Any]) -> str:
+    """A TLE's international designator (line 1, columns 10-17: YYNNNPPP) as YYYY-NNNPPP, else UNKNOWN."""
+    tle = table.get("tle")
+    if not tle:
+        return "UNKNOWN"
+    d = tle[0][9:17].strip()
+    if len(d) < 5 or not d[:5].isdigit():
+        return "UNKNOWN"
+    yy = int(d[:2])
+    return f"{1900 + yy if yy >= 57 else 2000 + yy}-{d[2:]}"
 
 
 def relative_state(orbits: Orbits) -> np.ndarray:

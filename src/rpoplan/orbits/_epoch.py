@@ -9,6 +9,7 @@ would be off by that second, and seconds from the epoch are SI seconds of UTC be
 from __future__ import annotations
 
 import datetime as _dt
+import math
 import re
 
 from .._errors import ScenarioError
@@ -60,9 +61,17 @@ def utc_at(epoch: _dt.datetime, seconds: float) -> _dt.datetime:
     return epoch + _dt.timedelta(seconds=float(seconds))
 
 
-def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True) -> str:
-    """``YYYY-MM-DDThh:mm:ss.ffffffZ`` of the instant ``seconds`` after ``epoch`` (CCSDS wants no ``Z``)."""
-    s = utc_at(epoch, seconds).strftime("%Y-%m-%dT%H:%M:%S.%f")
+def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True, digits: int = 6) -> str:
+    """``YYYY-MM-DDThh:mm:ss.ffffffZ`` of the instant ``seconds`` after ``epoch`` (CCSDS wants no ``Z``).
+
+    ``digits`` decimals of the second: beyond 6 (a datetime's microseconds) the fraction comes from the float
+    ``seconds`` itself, so an ephemeris line's epoch is the sample's time to ~1e-12 s (8e-12 km at LEO speed)."""
+    whole = math.floor(seconds)
+    frac = round((seconds - whole) + epoch.microsecond * 1e-6, digits)
+    if frac >= 1.0:
+        whole, frac = whole + 1, frac - 1.0
+    d = epoch.replace(microsecond=0) + _dt.timedelta(seconds=whole)
+    s = d.strftime("%Y-%m-%dT%H:%M:%S") + (f"{frac:.{digits}f}"[1:] if digits > 0 else "")
     return s + "Z" if z else s
 
 

@@ -48,6 +48,7 @@ from ._dispersion import parse_dispersion
 from ._glideslope import parse_glideslope
 from ._grid import parse_grid
 from ._path import parse_path
+from ._spacecraft import parse_spacecraft
 from ._validate import components
 from ._validate import table as _table
 
@@ -63,6 +64,7 @@ EXTENSION_TABLES = {
     "grid": parse_grid,
     "path": parse_path,
     "dispersion": parse_dispersion,
+    "spacecraft": parse_spacecraft,
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "epoch", "relative_frame", "target", "chaser", "initial", "burn",
