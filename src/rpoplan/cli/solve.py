@@ -35,6 +35,8 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--report", metavar="FILE", help="write a report (.md linking the --plot figure or a .png beside"
                    " it, or a single-file .html)")
     p.add_argument("--html", metavar="FILE", help="write the interactive 3-D viewer (.html; needs plotly)")
+    p.add_argument("--trajectory", type=float, metavar="STEP", help="with --json: the sampled trajectory, every STEP s"
+                   " plus the burn epochs (post-burn states)")
     p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
 
 
@@ -43,11 +45,35 @@ def print_plan(plan, out=None) -> None:
     print(plan.summary(), file=sys.stdout if out is None else out)
 
 
+def trajectory_doc(plan, step: float) -> dict:
+    """The plan's trajectory every ``step`` s plus its burn epochs: times, UTC (with an epoch), post-burn states."""
+    from .._errors import ScenarioError
+    from ..plans._plan import sample_times
+
+    sc = plan.scenario
+    last = max([sc.t0] + [b.time for b in plan.burns] + [c.time for c in sc.constraints])
+    if not (step > 0 and step < float("inf")) or (last - sc.t0) / step > 100_000:
+        raise ScenarioError(f"--trajectory must be a positive step in s giving at most 100000 samples, got {step!r}",
+                            field="--trajectory")
+    tr = plan.trajectory(times=sample_times(sc.t0, last, step, [b.time for b in plan.burns]))
+    doc = {"times": [float(t) for t in tr.times], "states": [[float(v) for v in s] for s in tr.states]}
+    if sc.epoch is not None:
+        from ..orbits._epoch import format_utc
+
+        doc["utc"] = [format_utc(sc.epoch, t) for t in tr.times]
+    return doc
+
+
 def run(args) -> int:
     """Run ``rpoplan solve``; RpoplanError propagates to the CLI's handler."""
     from .. import scenario as _scenario
 
     check_outputs(args)
+    if args.trajectory is not None and not args.json:
+        from .._errors import ScenarioError
+
+        raise ScenarioError("--trajectory adds the sampled trajectory to the JSON: use it with --json",
+                            field="--trajectory")
     if args.solver and args.method == "exact":
         from .._errors import ScenarioError
 
@@ -75,7 +101,10 @@ def run(args) -> int:
                 f" {plan.info.get('residual', float('nan')):.1e} relative): not a plan to fly; use --solver CLARABEL"
                 " (or tighter back-end options through the library)", solver=plan.solver, status=plan.status)
     if args.json:
-        print_json(plan.to_dict())
+        doc = plan.to_dict()
+        if args.trajectory is not None:
+            doc["trajectory"] = trajectory_doc(plan, args.trajectory)
+        print_json(doc)
     elif not args.quiet:
         print_plan(plan)
     if args.plot:

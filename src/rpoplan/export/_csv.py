@@ -11,11 +11,10 @@ from __future__ import annotations
 import csv
 import io
 
-import numpy as np
-
 from ..orbits._epoch import format_utc
+from ..plans._plan import sample_times
 
-__all__ = ["csv_text", "csv_rows"]
+__all__ = ["csv_text", "csv_rows", "sample_times"]
 
 
 def csv_rows(plan, times, states, pre_burn_states) -> list[list]:
@@ -46,9 +45,3 @@ def csv_text(plan, times, states, pre_burn_states, comment: str) -> str:
     for r in csv_rows(plan, times, states, pre_burn_states):
         w.writerow([repr(v) if isinstance(v, float) else v for v in r])
     return buf.getvalue()
-
-
-def sample_times(t0: float, t_end: float, step: float, burn_times) -> np.ndarray:
-    """A grid of ``step`` from t0 to t_end with every burn epoch."""
-    n = int(np.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
-    return np.unique(np.concatenate([t0 + step * np.arange(n), [t_end], list(burn_times)]))

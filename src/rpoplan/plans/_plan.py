@@ -22,6 +22,12 @@ __all__ = ["PlanInfo", "BurnResult", "ConstraintResult", "Trajectory", "Plan", "
 ACTIVE_SHARE = 1e-5
 
 
+def sample_times(t0: float, t_end: float, step: float, burn_times) -> np.ndarray:
+    """A grid of ``step`` s from ``t0`` to ``t_end`` (both included) with every burn epoch, sorted and unique."""
+    n = int(np.ceil((t_end - t0) / step - 1e-9)) if t_end > t0 else 0
+    return np.unique(np.concatenate([t0 + step * np.arange(n), [t_end], list(burn_times)]))
+
+
 def active_mask(magnitudes, share: float | None = None) -> np.ndarray:
     """Boolean per burn: ‖Δv_k‖ > share · max_k ‖Δv_k‖ (share defaults to :data:`ACTIVE_SHARE`).
 
@@ -253,7 +259,16 @@ class Plan:
                 for c in self.constraints
             ],
             "max_residual": self.max_residuals,
+            "omega": self.scenario.omega,
+            "t0": self.scenario.t0,
+            "s0": [float(v) for v in self.scenario.s0],
         }
+        if self.scenario.epoch is not None:
+            from ..orbits._epoch import format_utc
+
+            d["epoch"] = format_utc(self.scenario.epoch)
+            for b, row in zip(self.burns, d["burns"]):
+                row["utc"] = format_utc(self.scenario.epoch, b.time)
         if self.objective is not None:
             d["objective"] = self.objective
         if self.solver is not None:

@@ -31,6 +31,12 @@ def plan_text(plan) -> str:
     if len(shown) < len(plan.burns):
         out.append(f"({len(plan.burns) - len(shown)} idle burns of {len(plan.burns)} not shown)")
     out.append(f"{'total'.ljust(w)} {'':11} {'':12} {'':12} {'':12} {sig(plan.total_dv, width=12)}")
+    ep = plan.scenario.epoch
+    if ep is not None:
+        from ..orbits._epoch import format_utc
+
+        out.append(f"epoch t = 0: {format_utc(ep)} (UTC); burns at "
+                   + ", ".join(f"{b.name} {format_utc(ep, b.time)}" for b in shown))
     if plan.objective is not None:
         out.append(f"objective: {sig(plan.objective)}  status: {plan.status}")
     if info.condition_number is not None:
