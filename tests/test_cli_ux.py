@@ -32,18 +32,24 @@ QUIET_RUNS = {
     "glideslope": [RBAR, "--steps", "100"],
     "compare": [NUMEX, "--solver", "CLARABEL"],
     "sweep": [str(PROBLEMS / "dannemiller-dispersed.toml"), "-n", "300"],
+    "relative": [str(PROBLEMS / "elements-leo-phasing.toml")],
+    "export": [str(PROBLEMS / "elements-leo-phasing.toml"), "--csv", "{tmp}/e.csv"],
 }
 
 
 @pytest.mark.parametrize("cmd", sorted(QUIET_RUNS))
 def test_quiet_means_the_same_for_every_command(cmd, capsys, tmp_path):
     assert set(QUIET_RUNS) == {n for n in SUBCOMMANDS if "--quiet" in subcommand_parser(n)[0]._option_string_actions}
-    args = [cmd, *QUIET_RUNS[cmd]]
-    plot = ["--plot", str(tmp_path / "f.png")]
+    args = [cmd, *(a.replace("{tmp}", str(tmp_path)) for a in QUIET_RUNS[cmd])]
+    options = subcommand_parser(cmd)[0]._option_string_actions
+    plot = ["--plot", str(tmp_path / "f.png")] if "--plot" in options else []
     assert main([*args, "--quiet", *plot]) == 0
     cap = capsys.readouterr()
     assert cap.out == "" and cap.err == "", (cap.out[-500:], cap.err[-500:])
-    assert (tmp_path / "f.png").stat().st_size > 0
+    if plot:
+        assert (tmp_path / "f.png").stat().st_size > 0
+    if "--json" not in options:  # export writes files only
+        return
     assert main([*args, "-q", "--json"]) == 0
     cap = capsys.readouterr()
     json.loads(cap.out)  # --json still prints its document

@@ -26,6 +26,7 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("problem", metavar="PROBLEM.toml", help="scenario file with an absolute [target]")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
 
 
 def report(sc) -> dict:
@@ -78,6 +79,8 @@ def run(args) -> int:
     doc = report(sc)
     if args.json:
         print_json(doc)
+        return 0
+    if args.quiet:
         return 0
     t = doc["target"]
     u = sc.length_unit
