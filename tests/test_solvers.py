@@ -60,12 +60,14 @@ CASES = {
     "molniya-exact": ("eccentric-molniya.toml", "exact", "QP", None),
     "gto-exact": ("eccentric-gto.toml", "exact", "QP", None),
     "leo-e0.001-exact": ("eccentric-leo-numerical-example.toml", "exact", "QP", None),
+    "tle-exact": ("tle-cargo-to-station.toml", "exact", "QP", None),
+    "elements-exact": ("elements-leo-phasing.toml", "exact", "QP", None),
     "rbar-qp": ("glideslope-rbar-cygnus.toml", "glideslope", "QP", 200),
     "vbar-qp": ("glideslope-vbar-shuttle.toml", "glideslope", "QP", 200),
 }
 # Formulations a qpsolvers back-end can take (equalities and bounds only).
 QP_INTERFACE_CASES = {"numex-exact", "nc-nh-ti-tf-exact", "two-burn-exact", "dispersed-exact", "molniya-exact",
-                      "gto-exact", "leo-e0.001-exact",
+                      "gto-exact", "leo-e0.001-exact", "tle-exact", "elements-exact",
                       "overactuated-min-energy", "rbar-qp", "vbar-qp"}
 
 # Measured disagreements, each with its cause (docs/solvers.md).  strict: the

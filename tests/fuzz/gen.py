@@ -44,8 +44,10 @@ def load_bases() -> dict[str, dict]:
 BASES = load_bases()
 GLIDE_BASES = tuple(k for k, v in BASES.items() if "glideslope" in v)
 # The oracle re-derives plans with its own Clohessy–Wiltshire algebra, so its bases are circular targets;
-# eccentric targets have their independent checks in test_ya.py (variational equations, Orekit's matrices).
-PLAN_BASES = tuple(k for k, v in BASES.items() if "burn" in v and not v.get("target", {}).get("eccentricity"))
+# eccentric targets have their independent checks in test_ya.py (variational equations, Orekit's matrices), and
+# targets given as orbits (elements, states, TLEs) theirs in test_orbits.py and test_export.py.
+PLAN_BASES = tuple(k for k, v in BASES.items() if "burn" in v and not v.get("target", {}).get("eccentricity")
+                   and "chaser" not in v and "epoch" not in v)
 
 
 # --------------------------------------------------------------------------------------------- draws
