@@ -233,3 +233,11 @@ def test_plan_from_two_orbits_meets_its_constraints_after_iterate(name):
     assert res.converged
     assert max(abs(m.miss) for m in res.corrected.misses) < 1e-3
     assert res.iterations >= 1  # the linear plan itself misses by metres in two-body motion
+
+
+def test_verify_iterate_on_the_command_line(capsys):
+    assert main(["verify", str(PROBLEMS / "tle-cargo-to-station.toml"), "--iterate", "--json", "-q"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["frame"] == "curvilinear"  # the scenario's relative_frame
+    assert max(abs(m["miss"]) for m in doc["corrected"]["misses"]) < 1e-3
+    assert max(abs(m["miss"]) for m in doc["cw"]["misses"]) > 10.0  # the linear plan alone misses in two-body motion

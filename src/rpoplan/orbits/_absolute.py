@@ -133,8 +133,10 @@ def absolute_state(t: Mapping[str, Any], f: str, epoch: _dt.datetime, mu_km: flo
             field=f)
     kind = kinds[0]
     if kind == "tle":
-        X = tle_state(t["tle"], epoch, f"{f}.tle")
-        return to_gcrf("TEME", X, epoch, f"{f}.tle"), kind
+        X = to_gcrf("TEME", tle_state(t["tle"], epoch, f"{f}.tle"), epoch, f"{f}.tle")
+        el = state_to_elements(X, mu_km, field=f"{f}.tle")
+        _check_orbit(el["a"], el["e"], f"{f}.tle", r_body_km, min_alt_km)
+        return X, kind
     if kind == "state":
         for k in STATE_KEYS:
             if k not in t:
