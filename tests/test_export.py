@@ -194,3 +194,14 @@ def test_outputs_checked_before_work_and_relative_scenarios(tmp_path, capsys):
     rows = list(csv.reader(ln for ln in out.read_text().splitlines() if not ln.startswith("#")))
     assert rows[1][1] == ""  # no epoch, no UTC
     assert not list(tmp_path.glob("*.oem"))
+
+
+def test_figures_show_the_utc_epoch(tmp_path):
+    from rpoplan.plotting._common import pyplot, time_axis_label
+
+    sc = load_scenario(TLE)
+    assert time_axis_label(sc) == "time [s from 2026-12-15T12:00:00 UTC]"
+    assert time_axis_label(load_scenario(PROBLEMS / "dannemiller-numerical-example.toml")) == "time [s]"
+    fig = solve(sc, "exact").plot(tmp_path / "p.png")
+    assert any(a.get_xlabel() == time_axis_label(sc) for a in fig.axes)
+    pyplot().close("all")

@@ -291,3 +291,12 @@ def place_labels(ax, xy, texts, *, color="C1", fontsize=9, obstacles=()):
         taken.append(box)
         out.append(ann)
     return out
+
+
+def time_axis_label(scenario) -> str:
+    """``time [s]``, with the UTC epoch of t = 0 when the scenario has one."""
+    if getattr(scenario, "epoch", None) is None:
+        return "time [s]"
+    from ..orbits._epoch import format_utc
+
+    return f"time [s from {format_utc(scenario.epoch, z=False, digits=0)} UTC]"

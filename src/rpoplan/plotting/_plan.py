@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._common import check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis
+from ._common import check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis, time_axis_label
 from ._data import is_planar, plan_curves, terminal_window
 
 __all__ = ["plot_plan", "plot_primer", "draw_orbital_plane", "draw_time_history", "draw_dv_bars", "draw_paths"]
@@ -137,7 +137,7 @@ def draw_time_history(ax, plan, curves=None, *, truth=None, planar=None):
         if truth is not None:
             ax.plot(truth.times, truth.states[:, 1], color="C3", lw=1.0, ls="--", label="truth y")
         ax.set_ylabel(f"out-of-plane y [{u}]")
-    ax.set_xlabel("time [s]")
+    ax.set_xlabel(time_axis_label(plan.scenario))
     ax.grid(True, alpha=0.3)
     burn_lines(ax, c.burns)
     tidy_axis(ax)

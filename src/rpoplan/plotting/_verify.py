@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._format import sig
-from ._common import check_figure_path, finish, target_figure, tidy_axis
+from ._common import check_figure_path, finish, target_figure, tidy_axis, time_axis_label
 from ._data import arrival_window, plan_curves, truth_errors
 from ._plan import burn_lines, label_burns, thin_burn_names
 
@@ -84,7 +84,7 @@ def plot_verification(result, path=None, *, n: int = 800, fig=None):
     top = max(float(np.nanmax(e.errors)) for e in errs)
     if top > 0:  # the first instants (errors of 1e-12 and less) would take most of the decades
         ae.set_ylim(bottom=max(ae.get_ylim()[0], top * 1e-7))
-    ae.set_xlabel("time [s]")
+    ae.set_xlabel(time_axis_label(plan.scenario))
     ae.set_ylabel(f"truth − CW position error [{u}]")
     ae.grid(True, which="both", alpha=0.25)
     burn_lines(ae, c.burns)
