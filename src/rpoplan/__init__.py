@@ -42,6 +42,8 @@ _LAZY = {
     "plotting": "rpoplan.plotting",
     "verify": "rpoplan.verify",
     "solvers": "rpoplan.solvers",
+    "orbits": "rpoplan.orbits",
+    "export": "rpoplan.export",
 }
 
 

@@ -2,10 +2,18 @@
 
 * :func:`inertial_to_lvlh`, :func:`lvlh_to_inertial`, :func:`inertial_to_ric`, :func:`ric_to_inertial`,
   :func:`frame_axes` — the papers' LVLH (curvilinear or rectilinear), RIC/Hill, CCSDS RSW/RTN and TNW.
+* :func:`elements_to_state`, :func:`state_to_elements` — Keplerian elements (Vallado's COE2RV, RV2COE).
+* :func:`to_gcrf` — GCRF, EME2000 (frame bias) and TEME (Skyfield) states to GCRF.
+* :func:`tle_state` — a TLE's TEME state at an epoch by SGP4 (the ``orbits`` extra).
+* :func:`parse_epoch`, :func:`format_utc` — UTC epochs.
+* :class:`Orbits` — the absolute orbits behind a scenario (``Scenario.orbits``).
 
 See docs/orbits.md.
 """
 
+from ._absolute import Orbits
+from ._elements import elements_to_state, state_to_elements
+from ._epoch import format_utc, parse_epoch
 from ._frames import (
     AXES_FRAMES,
     RELATIVE_FRAMES,
@@ -15,13 +23,23 @@ from ._frames import (
     lvlh_to_inertial,
     ric_to_inertial,
 )
+from ._inertial import INERTIAL_FRAMES, to_gcrf
+from ._tle import tle_state
 
 __all__ = [
     "AXES_FRAMES",
+    "INERTIAL_FRAMES",
+    "Orbits",
     "RELATIVE_FRAMES",
+    "elements_to_state",
+    "format_utc",
     "frame_axes",
     "inertial_to_lvlh",
     "inertial_to_ric",
     "lvlh_to_inertial",
+    "parse_epoch",
     "ric_to_inertial",
+    "state_to_elements",
+    "tle_state",
+    "to_gcrf",
 ]
