@@ -33,7 +33,7 @@ QUIET_RUNS = {
     "compare": [NUMEX, "--solver", "CLARABEL"],
     "sweep": [str(PROBLEMS / "dannemiller-dispersed.toml"), "-n", "300"],
     "relative": [str(PROBLEMS / "elements-leo-phasing.toml")],
-    "export": [str(PROBLEMS / "elements-leo-phasing.toml"), "--csv", "{tmp}/e.csv"],
+    "export": [str(PROBLEMS / "elements-leo-phasing.toml"), "--csv", "{tmp}/e.csv", "--source", "model"],
 }
 
 

@@ -205,3 +205,16 @@ def test_figures_show_the_utc_epoch(tmp_path):
     fig = solve(sc, "exact").plot(tmp_path / "p.png")
     assert any(a.get_xlabel() == time_axis_label(sc) for a in fig.axes)
     pyplot().close("all")
+
+
+def test_a_truth_export_that_misses_says_so(tmp_path, capsys):
+    """Without --iterate the two-body flight of the linear plan misses the hold point (198 m in x): a warning on
+    stderr and in the files' header, never a silent ephemeris."""
+    out = tmp_path / "a.oem"
+    assert main(["export", str(TLE), "--oem", str(out), "--opm", str(tmp_path / "a.opm"), "-q"]) == 0
+    err = capsys.readouterr().err
+    assert "rpoplan: warning:" in err and "x@TF" in err and "--iterate" in err
+    for f in (out, tmp_path / "a.opm"):
+        assert any(ln.startswith("COMMENT WARNING: the exported two-body trajectory misses") for ln in
+                   f.read_text().splitlines()[:6])
+    read_oem(out.read_text())

@@ -77,11 +77,31 @@ def run(args) -> int:
 
         frame = sc.orbits.relative_frame if sc.orbits is not None else "curvilinear"
         plan = iterate(plan, frame=frame).corrected_plan
+    notes = []
+    if source == "truth":
+        # The two-body flight of a linear plan misses its constraints by the model's error: say so in the
+        # files and on stderr, so that an ephemeris that does not reach the hold point is never taken for one.
+        import warnings
+
+        from ..verify import row_tolerances, verify
+
+        v = verify(plan, frame=sc.orbits.relative_frame)
+        scaled = [abs(m.miss) / t for m, t in zip(v.misses, row_tolerances(sc, 1e-3))]
+        worst = v.misses[scaled.index(max(scaled))] if scaled else None
+        if v.max_scaled_residual() > 1.0 and worst is not None:
+            msg = (f"the exported two-body trajectory misses the plan's constraints (worst {worst.label}: "
+                   f"{worst.miss:.4g} {worst.unit}), the linear model's error; use --iterate to export the plan"
+                   " corrected in the two-body model")
+            notes.append("WARNING: " + msg)
+            warnings.warn(msg, stacklevel=1)
+        else:
+            notes.append("the two-body trajectory meets every constraint of the scenario (rpoplan verify, tolerance"
+                         f" 0.001 {sc.length_unit} and {sc.length_unit}/s)")
     eph = ephemerides(plan, args.step, source) if absolute else None
     if "oem" in outs:
-        write_oem(plan, outs["oem"], source=source, eph=eph)
+        write_oem(plan, outs["oem"], source=source, eph=eph, notes=notes)
     if "opm" in outs:
-        write_opm(plan, outs["opm"], source=source, man_frame=args.opm_frame, eph=eph)
+        write_opm(plan, outs["opm"], source=source, man_frame=args.opm_frame, eph=eph, notes=notes)
     if "csv" in outs:
         write_csv(plan, outs["csv"], step=args.step, source=source, eph=eph if source == "truth" else None)
     if not args.quiet:

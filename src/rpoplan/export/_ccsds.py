@@ -81,7 +81,7 @@ def _source_comment(eph) -> str:
             " two-body orbit (" + eph.frame + " LVLH); not a two-body trajectory")
 
 
-def oem_text(sc, eph, ids: dict, created: _dt.datetime) -> str:
+def oem_text(sc, eph, ids: dict, created: _dt.datetime, notes=()) -> str:
     """The OEM of a plan's ephemerides (:func:`rpoplan.export._ephemeris.ephemerides`).
 
     Parameters
@@ -92,13 +92,15 @@ def oem_text(sc, eph, ids: dict, created: _dt.datetime) -> str:
         ``{"chaser": (name, id), "target": (name, id)}``.
     created : datetime.datetime
         CREATION_DATE (UTC).
+    notes : sequence of str
+        Further header comments.
 
     Returns
     -------
     str
     """
     ep = sc.orbits.epoch
-    lines = _header("OEM", created, [f"rpoplan {__version__}: {sc.name}", _source_comment(eph)])
+    lines = _header("OEM", created, [f"rpoplan {__version__}: {sc.name}", _source_comment(eph), *notes])
 
     def segment(who, times, X, comment):
         name, oid = ids[who]
@@ -118,7 +120,8 @@ def oem_text(sc, eph, ids: dict, created: _dt.datetime) -> str:
     return _check(lines)
 
 
-def opm_text(sc, plan, eph, ids: dict, created: _dt.datetime, spacecraft: dict, man_frame: str = "RSW") -> str:
+def opm_text(sc, plan, eph, ids: dict, created: _dt.datetime, spacecraft: dict, man_frame: str = "RSW",
+             notes=()) -> str:
     """The OPM of a plan: the chaser's initial state and elements and one maneuver block per burn.
 
     Parameters
@@ -131,6 +134,8 @@ def opm_text(sc, plan, eph, ids: dict, created: _dt.datetime, spacecraft: dict, 
     spacecraft : dict
         ``mass`` (kg), ``isp`` (s), ``solar_rad_area``, ``drag_area`` (m²), ``solar_rad_coeff``, ``drag_coeff``.
     man_frame : {"RSW", "TNW"}
+    notes : sequence of str
+        Further header comments.
 
     Returns
     -------
@@ -144,7 +149,7 @@ def opm_text(sc, plan, eph, ids: dict, created: _dt.datetime, spacecraft: dict, 
     mu_km = sc.target.mu * 1e-9
     el = state_to_elements(X0, mu_km, field="chaser")
     name, oid = ids["chaser"]
-    lines = _header("OPM", created, [f"rpoplan {__version__}: {sc.name}", _source_comment(eph)])
+    lines = _header("OPM", created, [f"rpoplan {__version__}: {sc.name}", _source_comment(eph), *notes])
     lines += [_kv("OBJECT_NAME", name), _kv("OBJECT_ID", oid), _kv("CENTER_NAME", "EARTH"), _kv("REF_FRAME", "GCRF"),
               _kv("TIME_SYSTEM", "UTC"), ""]
     lines += ["COMMENT state vector at the initial time (before any burn), km and km/s",

@@ -34,7 +34,7 @@ def _write(path, text: str) -> None:
             fh.write(text)
 
 
-def write_oem(plan, path, step: float = 60.0, source: str = "truth", eph=None) -> None:
+def write_oem(plan, path, step: float = 60.0, source: str = "truth", eph=None, notes=()) -> None:
     """Write the plan's OEM (the chaser per coast arc, the target) to ``path``.
 
     Parameters
@@ -46,12 +46,14 @@ def write_oem(plan, path, step: float = 60.0, source: str = "truth", eph=None) -
     source : {"truth", "model"}
     eph : Ephemerides, optional
         Reuse ephemerides already sampled.
+    notes : sequence of str
+        Further header comments (e.g. the verification's verdict).
     """
     eph = ephemerides(plan, step, source) if eph is None else eph
-    _write(path, oem_text(plan.scenario, eph, object_ids(plan.scenario), _now()))
+    _write(path, oem_text(plan.scenario, eph, object_ids(plan.scenario), _now(), notes))
 
 
-def write_opm(plan, path, source: str = "truth", man_frame: str = "RSW", eph=None) -> None:
+def write_opm(plan, path, source: str = "truth", man_frame: str = "RSW", eph=None, notes=()) -> None:
     """Write the plan's OPM (initial state, elements, spacecraft parameters, one maneuver per burn).
 
     Parameters
@@ -61,11 +63,13 @@ def write_opm(plan, path, source: str = "truth", man_frame: str = "RSW", eph=Non
     source : {"truth", "model"}
     man_frame : {"RSW", "TNW"}
     eph : Ephemerides, optional
+    notes : sequence of str
+        Further header comments.
     """
     sc = plan.scenario
     eph = ephemerides(plan, 3600.0, source) if eph is None else eph
     sp = sc.extensions.get("spacecraft", SPACECRAFT_DEFAULTS)
-    _write(path, opm_text(sc, plan, eph, object_ids(sc), _now(), sp, man_frame))
+    _write(path, opm_text(sc, plan, eph, object_ids(sc), _now(), sp, man_frame, notes))
 
 
 def write_csv(plan, path, step: float = 60.0, source: str = "model", eph=None) -> None:
