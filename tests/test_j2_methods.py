@@ -21,7 +21,7 @@ MODELS = ["schweighart-sedwick", "koenig-j2"]
 def _doc(name, dynamics, **target):
     with (PROBLEMS / name).open("rb") as fh:
         d = tomllib.load(fh)
-    d["target"].update({"inclination_deg": 51.6, "dynamics": dynamics}, **target)
+    d["target"].update({"i_deg": 51.6, "dynamics": dynamics}, **target)
     return d
 
 

@@ -137,7 +137,7 @@ def test_j2_changes_the_lvlh_stm_at_first_order():
     assert diffs[0] > 1e-2 and diffs[1] / diffs[0] == pytest.approx(2.0, rel=1e-2)
 
 
-def _scenario(target="inclination_deg = 51.6\ndynamics = \"koenig-j2\"\n", truth=""):
+def _scenario(target="i_deg = 51.6\ndynamics = \"koenig-j2\"\n", truth=""):
     text = (PROBLEMS / "dannemiller-numerical-example.toml").read_text()
     text = text.replace("period = 5400.0", "period = 5400.0\n" + target, 1)
     return Scenario.from_dict(tomllib.loads(text + "\n" + truth))
@@ -147,8 +147,8 @@ def test_scenario_selects_the_model_and_refuses_what_it_cannot_do():
     sc = _scenario()
     assert isinstance(sc.model, KoenigModel)
     assert solve_exact(sc).to_dict()["dynamics"] == "koenig-j2"
-    for target, field in (("dynamics = \"koenig-j2\"\n", "target.inclination_deg"),
-                          ("inclination_deg = 0.0\ndynamics = \"koenig-j2\"\n", "target.inclination_deg")):
+    for target, field in (("dynamics = \"koenig-j2\"\n", "target.i_deg"),
+                          ("i_deg = 0.0\ndynamics = \"koenig-j2\"\n", "target.i_deg")):
         with pytest.raises(ScenarioError) as e:
             _scenario(target=target).model
         assert e.value.field == field

@@ -104,7 +104,7 @@ def test_composition_and_inverse(inc, t1, t2, t3):
     assert np.array_equal(ss.stm(t1, t1), np.eye(6))
 
 
-def _scenario(target="inclination_deg = 51.6\ndynamics = \"schweighart-sedwick\"\n", truth=""):
+def _scenario(target="i_deg = 51.6\ndynamics = \"schweighart-sedwick\"\n", truth=""):
     text = (PROBLEMS / "dannemiller-numerical-example.toml").read_text()
     text = text.replace("period = 5400.0", "period = 5400.0\n" + target, 1)
     return Scenario.from_dict(tomllib.loads(text + "\n" + truth))
@@ -117,9 +117,9 @@ def test_scenario_selects_the_model_and_refuses_what_it_cannot_do():
     assert plan.to_dict()["dynamics"] == "schweighart-sedwick"
     with pytest.raises(ScenarioError) as e:
         _scenario(target="dynamics = \"schweighart-sedwick\"\n")
-    assert e.value.field == "target.inclination_deg"
+    assert e.value.field == "target.i_deg"
     with pytest.raises(ScenarioError) as e:
-        _scenario(target="inclination_deg = 51.6\ndynamics = \"schweighart-sedwick\"\neccentricity = 0.01\n"
+        _scenario(target="i_deg = 51.6\ndynamics = \"schweighart-sedwick\"\neccentricity = 0.01\n"
                   .replace("period = 5400.0", ""))
     assert e.value.field == "target.dynamics"
 
@@ -130,7 +130,7 @@ def test_iterative_targeting_in_j2_and_drag_converges():
     truth = ("[truth]\nj2 = true\ndrag = true\ntarget_ballistic_coefficient = 100.0\n"
              "chaser_ballistic_coefficient = 50.0\n")
     sc = _scenario(truth=truth)
-    cw = _scenario(target="inclination_deg = 51.6\n", truth=truth)
+    cw = _scenario(target="i_deg = 51.6\n", truth=truth)
     assert sc.events == cw.events  # degree offsets are the model-independent Keplerian phase
     ss = iterate(sc)
     assert ss.converged and ss.iterations <= 10
@@ -141,7 +141,7 @@ def test_a_glideslope_table_refuses_a_j2_model():
     text = (PROBLEMS / "glideslope-vbar-shuttle.toml").read_text()
     assert "[target]" in text
     doc = tomllib.loads(text)
-    doc["target"].update({"inclination_deg": 51.6, "dynamics": "schweighart-sedwick"})
+    doc["target"].update({"i_deg": 51.6, "dynamics": "schweighart-sedwick"})
     with pytest.raises(ScenarioError) as e:
         Scenario.from_dict(doc)
     assert e.value.field == "target.dynamics" and "glideslope" in str(e.value)

@@ -169,7 +169,7 @@ def test_zero_coefficients_reproduce_the_two_body_model():
         assert np.allclose(got.states[:, 3:], ref.states[:, 3:], rtol=0, atol=1e-9)
 
 
-def _example(extra_target="inclination_deg = 51.6\n", truth="[truth]\nj2 = true\n"):
+def _example(extra_target="i_deg = 51.6\n", truth="[truth]\nj2 = true\n"):
     import tomllib
 
     text = (PROBLEMS / "dannemiller-numerical-example.toml").read_text()
@@ -194,11 +194,11 @@ def test_scenario_truth_table_and_its_errors():
         _example(truth="[truth]\nj2 = 1\n")
     assert e.value.field == "truth.j2"
     with pytest.raises(ScenarioError) as e:
-        _example(extra_target="inclination_deg = 200.0\n")
-    assert e.value.field == "target.inclination_deg"
+        _example(extra_target="i_deg = 200.0\n")
+    assert e.value.field == "target.i_deg"
     with pytest.raises(ScenarioError) as e:  # a perturbed truth needs the orientation
         TruthModel.from_scenario(_example(extra_target=""))
-    assert e.value.field == "target.inclination_deg"
+    assert e.value.field == "target.i_deg"
 
 
 def test_iterative_targeting_converges_in_j2_and_drag():

@@ -45,9 +45,10 @@ BASES = load_bases()
 GLIDE_BASES = tuple(k for k, v in BASES.items() if "glideslope" in v)
 # The oracle re-derives plans with its own Clohessy–Wiltshire algebra, so its bases are circular targets with
 # CW dynamics; eccentric targets have their independent checks in test_ya.py (variational equations, Orekit's
-# matrices), the J2 models theirs in test_ss.py and test_koenig.py.
+# matrices), the J2 models theirs in test_ss.py and test_koenig.py, and targets given as orbits (elements,
+# states, TLEs) theirs in test_orbits.py and test_export.py.
 PLAN_BASES = tuple(k for k, v in BASES.items() if "burn" in v and not v.get("target", {}).get("eccentricity")
-                   and v.get("target", {}).get("dynamics", "cw") == "cw")
+                   and v.get("target", {}).get("dynamics", "cw") == "cw" and "chaser" not in v and "epoch" not in v)
 
 
 # --------------------------------------------------------------------------------------------- draws

@@ -26,6 +26,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "covariance": ("rpoplan.cli.covariance",
                    "linear covariance analysis of a plan under navigation and burn-execution errors"),
     "compare": ("rpoplan.cli.compare", "cross-validate a formulation across every installed solver back-end"),
+    "relative": ("rpoplan.cli.relative", "print the target's orbit and the chaser's relative state from absolute inputs"),
+    "export": ("rpoplan.cli.export", "write a plan as CCSDS OEM/OPM (inertial ephemerides and maneuvers) and CSV"),
 }
 
 

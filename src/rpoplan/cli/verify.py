@@ -30,8 +30,9 @@ def configure(parser) -> None:
     parser.add_argument("--iterate", action="store_true",
                         help="correct the burns until every constraint is met in the two-body model")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
-    parser.add_argument("--frame", choices=("curvilinear", "rectilinear"), default="curvilinear",
-                        help="relative frame of the plan (default: curvilinear, Dannemiller's LVC)")
+    parser.add_argument("--frame", choices=("curvilinear", "rectilinear"), default=None,
+                        help="relative frame of the plan (default: the scenario's relative_frame, else curvilinear,"
+                        " Dannemiller's LVC)")
     parser.add_argument("--tol", type=float, default=None, metavar="TOL",
                         help="iteration tolerance in the scenario's length unit and per second"
                              " (default: 1 mm and 1 mm/s in that unit)")
@@ -122,6 +123,8 @@ def run(args) -> int:
                             " (or min-fuel-l1, min-energy)", field="--solver")
     terms = truth_terms(getattr(args, "truth", None))
     sc = load_scenario(args.problem)
+    if args.frame is None:
+        args.frame = sc.orbits.relative_frame if sc.orbits is not None else "curvilinear"
     truth = TruthModel.from_scenario(sc, frame=args.frame, terms=terms)
     with _common.options_named({"method": "--method", "solver": "--solver"}):
         plan = solve(sc, args.method, **({"solver": args.solver} if args.solver else {}))

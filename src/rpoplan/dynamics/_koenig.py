@@ -261,8 +261,8 @@ class KoenigModel(RelativeModel):
         if not (math.isfinite(i) and 0.0 <= i <= math.pi and math.sin(i) >= MIN_SIN_INCLINATION):
             raise ScenarioError(
                 f"the Koenig J2 model needs an inclined target (sin i ≥ {MIN_SIN_INCLINATION:g}: its relative elements"
-                f" are singular on an equatorial orbit), got i = {i!r} rad; give [target] inclination_deg between"
-                " 0.06 and 179.94, or use dynamics = \"yamanaka-ankersen\"", field="target.inclination_deg")
+                f" are singular on an equatorial orbit), got i = {i!r} rad; give [target] i_deg between"
+                " 0.06 and 179.94, or use dynamics = \"yamanaka-ankersen\"", field="target.i_deg")
         object.__setattr__(self, "inclination", i)
         object.__setattr__(self, "_kepler", YAModel(self.a, self.e, self.mu, t_ref=self.t_ref,
                                                      theta_ref=self.theta_ref))

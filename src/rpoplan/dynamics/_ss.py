@@ -168,7 +168,7 @@ class SSModel(RelativeModel):
         if not (math.isfinite(i) and 0.0 <= i <= math.pi):
             raise ScenarioError(
                 f"the Schweighart–Sedwick model needs the target's inclination in [0, 180] deg, got {i!r} rad; give"
-                " [target] inclination_deg", field="target.inclination_deg")
+                " [target] i_deg", field="target.i_deg")
         r = float(self.orbit_radius)
         if not (math.isfinite(r) and r > self.r_eq):
             raise ScenarioError(f"orbit radius must exceed the Earth's, got {r!r} m", field="target")

@@ -10,7 +10,7 @@
     target_ballistic_coefficient = 100.0 # m/(C_D A), kg/m² whatever the length unit; needed with drag
     chaser_ballistic_coefficient = 50.0
 
-Any term needs the target's orientation (``[target] inclination_deg``, checked when the truth model
+Any term needs the target's orientation (``[target] i_deg``, checked when the truth model
 is built).  ``rpoplan verify --truth`` overrides the terms.  See docs/perturbations.md.
 """
 

@@ -83,8 +83,8 @@ class Perturbations:
         if not (math.isfinite(i) and 0.0 <= i <= math.pi):
             raise ScenarioError(
                 f"a perturbed truth model ({', '.join(terms)}) needs the target's inclination in [0, 180] deg, got"
-                f" {math.degrees(i) if math.isfinite(i) else i!r}; give [target] inclination_deg",
-                field="target.inclination_deg")
+                f" {math.degrees(i) if math.isfinite(i) else i!r}; give [target] i_deg",
+                field="target.i_deg")
         if "drag" in terms:
             for who in ("target", "chaser"):
                 b = getattr(self, f"{who}_ballistic")
