@@ -64,7 +64,10 @@ def test_target_state_is_the_kepler_orbit():
 def test_kepler_frames_round_trip(frame, s, t):
     X = lvc_to_inertial(ORBIT, t, s, frame)
     back = inertial_to_lvc(ORBIT, t, X, frame)
-    assert np.allclose(back, s, rtol=0, atol=1e-9 * (np.linalg.norm(s) + 1.0))
+    # The round trip passes through inertial coordinates of the orbit's size: rounding ~ε r (r up to the apogee).
+    atol = 1e-9 * (np.linalg.norm(s) + 1.0) + 64 * np.finfo(float).eps * ORBIT.a * (1 + ORBIT.e)
+    assert np.allclose(back[:3], s[:3], rtol=0, atol=atol)
+    assert np.allclose(back[3:], s[3:], rtol=0, atol=atol * 1e-3)  # velocities: the rate is ≲ 1e-3 /s
 
 
 @pytest.mark.parametrize("frame", FRAMES)
