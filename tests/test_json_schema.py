@@ -18,7 +18,7 @@ RUNS = {
               ["solve", P + "dannemiller-overactuated-bounded.toml", "--method", "min-fuel"],
               ["solve", P + "tle-cargo-to-station.toml", "--trajectory", "1200"]],
     "relative": [["relative", P + "tle-cargo-to-station.toml"]],
-    "verify": [["verify", P + "dannemiller-numerical-example.toml"]],
+    "verify": [["verify", P + "dannemiller-numerical-example.toml"], ["verify", P + "elements-leo-phasing.toml"]],
     "verify-iterate": [["verify", P + "dannemiller-numerical-example.toml", "--iterate"]],
     "glideslope": [["glideslope", P + "glideslope-rbar-cygnus.toml", "--steps", "100", "--simulate"],
                    ["glideslope", P + "glideslope-vbar-dispersed.toml", "--steps", "100", "--monte-carlo", "20"]],

@@ -53,3 +53,29 @@ def test_verify_cli_imports_lightly():
         "bad = [m for m in ('cvxpy', 'matplotlib') if m in sys.modules]; assert not bad, bad"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_verify_shows_utc_epochs_with_a_scenario_epoch(capsys):
+    # Seconds from the epoch, and the same instants as UTC, in the text and the JSON, as solve gives them.
+    import datetime as dt
+    import json
+
+    from rpoplan.cli import main
+
+    f = str(PROBLEMS / "elements-leo-phasing.toml")
+    assert main(["verify", f, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)["cw"]
+    assert main(["solve", f, "--json"]) == 0
+    plan = json.loads(capsys.readouterr().out)
+    ep = dt.datetime.fromisoformat(doc["epoch"].replace("Z", "+00:00"))
+    assert doc["epoch"] == plan["epoch"]
+    for b, pb in zip(doc["burns"], plan["burns"]):
+        assert b["utc"] == pb["utc"]
+        got = dt.datetime.fromisoformat(b["utc"].replace("Z", "+00:00"))
+        assert abs((got - ep).total_seconds() - b["time"]) < 1e-6
+    for m in doc["misses"]:
+        got = dt.datetime.fromisoformat(m["utc"].replace("Z", "+00:00"))
+        assert abs((got - ep).total_seconds() - m["time"]) < 1e-6
+    assert main(["verify", f]) == 0
+    text = capsys.readouterr().out
+    assert f"epoch t = 0: {doc['epoch']} (UTC)" in text and f"terminal state at {doc['final_utc']}" in text

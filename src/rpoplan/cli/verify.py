@@ -167,5 +167,10 @@ def run(args) -> int:
         print("max |residual|/tolerance: " + " -> ".join(f"{v:.3g}" for v in res.scaled_history), file=out)
         _burn_table("corrected plan", res.corrected.burns, u, out, other=cw.burns)
         _miss_table(f"corrected plan in the {truth.perturbations.label()} model", res.corrected, out, lin)
+    if sc.epoch is not None:
+        from ..orbits._epoch import epoch_line, format_utc
+
+        print(f"\n{epoch_line(sc.epoch, ((b.name, b.time) for b in cw.burns))}; terminal state at"
+              f" {format_utc(sc.epoch, cw.final_time)}", file=out)
     print(f"\n(lengths in {u}, speeds in {u}/s, angles as in the scenario)", file=out)
     return 0

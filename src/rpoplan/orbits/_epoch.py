@@ -78,3 +78,22 @@ def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True, dig
 def seconds_between(a: _dt.datetime, b: _dt.datetime) -> float:
     """b − a in seconds."""
     return (b - a).total_seconds()
+
+
+def epoch_line(epoch: _dt.datetime, events) -> str:
+    """The text line that gives seconds their UTC: ``epoch t = 0: … (UTC); burns at NAME utc, …``.
+
+    Parameters
+    ----------
+    epoch : datetime
+        The scenario's epoch (t = 0).
+    events : iterable of (str, float)
+        Burn names and their times in seconds from the epoch.
+
+    Returns
+    -------
+    str
+    """
+    return (f"epoch t = 0: {format_utc(epoch)} (UTC); burns at "
+            + ", ".join(f"{name} {format_utc(epoch, t)}" for name, t in events))
+

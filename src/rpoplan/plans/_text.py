@@ -33,10 +33,9 @@ def plan_text(plan) -> str:
     out.append(f"{'total'.ljust(w)} {'':11} {'':12} {'':12} {'':12} {sig(plan.total_dv, width=12)}")
     ep = plan.scenario.epoch
     if ep is not None:
-        from ..orbits._epoch import format_utc
+        from ..orbits._epoch import epoch_line
 
-        out.append(f"epoch t = 0: {format_utc(ep)} (UTC); burns at "
-                   + ", ".join(f"{b.name} {format_utc(ep, b.time)}" for b in shown))
+        out.append(epoch_line(ep, ((b.name, b.time) for b in shown)))
     if plan.objective is not None:
         out.append(f"objective: {sig(plan.objective)}  status: {plan.status}")
     if info.condition_number is not None:

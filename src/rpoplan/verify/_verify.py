@@ -162,7 +162,7 @@ class VerificationResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: burns, misses (with units) and the terminal error."""
         u = self.length_unit
-        return {
+        d = {
             "length_unit": u,
             "dynamics": self.scenario.model.name,
             "frame": self.truth.frame,
@@ -181,6 +181,15 @@ class VerificationResult:
             "final_state": [float(v) for v in self.final_state],
             "terminal_error": [float(v) for v in self.terminal_error],
         }
+        ep = self.scenario.epoch
+        if ep is not None:  # seconds from the scenario's epoch, also as UTC
+            from ..orbits._epoch import format_utc
+
+            d["epoch"] = format_utc(ep)
+            for row in d["burns"] + d["misses"]:
+                row["utc"] = format_utc(ep, row["time"])
+            d["final_utc"] = format_utc(ep, self.final_time)
+        return d
 
 
 def _as_plan(obj) -> Plan:
