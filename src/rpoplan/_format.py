@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["sig", "fixed"]
+import numpy as np
+
+__all__ = ["sig", "fixed", "json_safe"]
 
 
 def sig(v, digits: int = 6, width: int = 0) -> str:
@@ -29,3 +31,24 @@ def fixed(v, decimals: int = 4, width: int = 0) -> str:
     if s.startswith("-") and float(s) == 0.0:
         s = s[1:]
     return s.rjust(width) if width else s
+
+
+def json_safe(v):
+    """``v`` as strict JSON: arrays and numpy scalars as Python lists and numbers, every non-finite float as None.
+
+    Strict JSON has no NaN or Infinity; a statistic that does not exist (no samples) is null.
+    """
+    if isinstance(v, dict):
+        return {k: json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_safe(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return json_safe(v.tolist())
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+

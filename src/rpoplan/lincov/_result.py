@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from .._format import json_safe
 from ._magnitudes import BUDGET_LEVEL, LEVELS, MagnitudeStats, burn_magnitudes, total_magnitude
 
 __all__ = ["LinCovResult", "BudgetRow"]
@@ -24,20 +25,6 @@ _AXES = ("x", "y", "z")
 NONGAUSSIAN_WARN = 0.01
 
 
-def _json(v):
-    if isinstance(v, dict):
-        return {k: _json(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json(x) for x in v]
-    if isinstance(v, np.ndarray):
-        return _json(v.tolist())
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 class LinCovWarning(UserWarning):
@@ -344,4 +331,4 @@ class LinCovResult:
         if grid is not None:
             g = np.atleast_1d(np.asarray(grid, dtype=float))
             doc["grid"] = {"times": g, "nominal": self.nominal_state(g), "covariance": self.state_covariance(g)}
-        return _json(doc)
+        return json_safe(doc)

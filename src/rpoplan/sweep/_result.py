@@ -16,6 +16,8 @@ import numpy as np
 
 from .._errors import RpoplanError
 
+from .._format import json_safe
+
 __all__ = ["DvStats", "Failure", "SweepError", "SweepResult", "SweepWarning", "json_safe"]
 
 
@@ -44,19 +46,6 @@ class SweepWarning(UserWarning):
     """Something the statistics do not show by themselves: failed samples, a fallback, a failed pilot solve."""
 
 
-def json_safe(v):
-    """``v`` with every non-finite float replaced by None (strict JSON has no NaN or Infinity)."""
-    if isinstance(v, dict):
-        return {k: json_safe(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [json_safe(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 @dataclass(frozen=True)

@@ -55,6 +55,7 @@ from .._progress import make_progress
 from ..scenario._dispersion import BLOCK, block_normals
 from ..scenario._error_models import execute_gates
 from ._frames import CircularOrbit, _lvc_to_relative, _relative_to_lvc
+from .._format import json_safe
 
 __all__ = ["GlideslopeMonteCarlo", "MAX_FLIGHT_STEPS", "glideslope_monte_carlo"]
 
@@ -182,7 +183,7 @@ class GlideslopeMonteCarlo:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (strict: undefined figures are null)."""
-        return _json({
+        return json_safe({
             "law": self.law, "samples": self.samples, "seed": self.seed, "interval": self.interval,
             "substeps": self.substeps, "failed": int((~self.ok).sum()), "integration_error": self.integration_error,
             "elapsed": self.elapsed, "nominal": self.nominal, "statistics": self.statistics(),
@@ -191,18 +192,6 @@ class GlideslopeMonteCarlo:
         })
 
 
-def _json(v):
-    if isinstance(v, dict):
-        return {k: _json(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_json(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 class _Fleet:
