@@ -356,12 +356,10 @@ def _lvc_to_relative(orbit, t, s: np.ndarray, frame: str) -> np.ndarray:
 
 
 def _as_states(s, name: str) -> np.ndarray:
-    a = np.asarray(s, dtype=float)
-    if a.shape[-1:] != (6,):
-        raise ScenarioError(f"{name} must have shape (6,) or (n, 6), got {a.shape}", field=name)
-    if not np.all(np.isfinite(a)):
-        raise ScenarioError(f"{name} must be finite", field=name)
-    return a
+    """``s`` as finite float states of shape (6,) or (n, 6) (the orbits layer's check), else a ScenarioError."""
+    from ..orbits._frames import _states
+
+    return _states(s, name)
 
 
 def lvc_to_inertial(orbit, t, s, frame: str = "curvilinear") -> np.ndarray:
