@@ -128,6 +128,14 @@ def write_report(plan, path, *, figure=None) -> Path:
         ("initial state", f"t0 = {sc.t0:g} s, s0 = [{', '.join(sig(v) for v in sc.s0)}]"),
         ("largest |residual| per unit", ", ".join(f"{v:.2e} {k}" for k, v in plan.max_residuals.items()) or "—"),
     ]
+    ca = plan.closest_approach
+    facts.append(("closest approach", f"{sig(ca.range)} {sc.length_unit} at t = {ca.time:.2f} s"
+                  + ("" if ca.proven else " (not proven between samples)")))
+    for c in plan.info.get("keep_out", ()):
+        facts.append((f"keep-out {c.label}", f"{'outside' if c.ok else 'ENTERED'}, margin {sig(c.margin)}"
+                      f" {sc.length_unit} at t = {c.time:.2f} s"))
+    if plan.info.get("safety") is not None:
+        facts.append(("passive safety", plan.info["safety"].verdict(sc.length_unit)))
     if plan.info.get("condition_number") is not None:
         facts.append(("physical condition number of B", f"{plan.info['condition_number']:.3g}"))
     if plan.objective is not None and math.isfinite(plan.objective):

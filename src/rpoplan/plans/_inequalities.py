@@ -47,6 +47,7 @@ __all__ = [
     "path_epochs",
     "check_path",
     "check_paths",
+    "bisect_bound",
     "burn_limit_rows",
     "burn_violations",
     "check_burn_limits",
@@ -215,30 +216,8 @@ def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
     lim = tol * scale
     evals = sum(x.size for x in t_seen)
     worst = float(max(float(g.max()) for g in g_seen))
-    bound = -math.inf
-    for _ in range(_MAX_LEVELS + 1):
-        bnd = np.maximum(ga, gb) + M * (tb - ta) ** 2 / 8
-        # A pair is done when it cannot hide a value more than tol·scale above the worst found (so the
-        # worst, hence the margin, is located to the tolerance) and, while no violation is found, when
-        # its bound also proves the tolerance.
-        done = bnd <= (worst + lim if worst > lim else min(lim, worst + lim))
-        if done.any():
-            bound = max(bound, float(bnd[done].max()))
-        if done.all() or evals > _MAX_EVALS:
-            if not done.all():
-                bound = max(bound, float(bnd[~done].max()))
-            break
-        ta, tb, ga, gb, M = (v[~done] for v in (ta, tb, ga, gb, M))
-        tm = 0.5 * (ta + tb)
-        gm = p.violation(_positions(plan, tm)[:, :3])
-        evals += tm.size
-        t_seen.append(tm), g_seen.append(gm)
-        worst = max(worst, float(gm.max()))
-        ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
-        ga, gb = np.concatenate([ga, gm]), np.concatenate([gm, gb])
-        M = np.concatenate([M, M])
-    else:
-        bound = max(bound, float((np.maximum(ga, gb) + M * (tb - ta) ** 2 / 8).max()))
+    bound, evals = bisect_bound(lambda tm: p.violation(_positions(plan, tm)[:, :3]), ta, tb, ga, gb, M,
+                                worst, lim, t_seen, g_seen, evals)
     found_t, found_g = np.concatenate(t_seen), np.concatenate(g_seen)
     k = int(np.argmax(found_g))
     worst, t_worst = float(found_g[k]), float(found_t[k])
@@ -252,6 +231,59 @@ def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
             if all(abs(found_t[i] - e) > sep for e in epochs):
                 epochs.append(float(found_t[i]))
     return PathCheck(p.label, p.kind, (a, b), worst, t_worst, scale, float(bound), tol, tuple(epochs), evals)
+
+
+def bisect_bound(evaluate, ta, tb, ga, gb, M, worst: float, lim: float, t_seen: list, g_seen: list,
+                 evals: int) -> tuple[float, int]:
+    """Bound the maximum of g on sample pairs by bisection with a curvature bound (module docstring).
+
+    On a pair (t_a, t_b) with g'' ≥ −M, ``g ≤ max(g(t_a), g(t_b)) + M (t_b − t_a)² / 8``.  Pairs whose
+    bound cannot hide a value more than ``lim`` above the worst value found (and, while no violation
+    above ``lim`` is found, whose bound also proves ``g ≤ lim``) are done; the others are halved, for at
+    most 30 levels or 200 000 evaluations.
+
+    Parameters
+    ----------
+    evaluate : callable
+        g at an array of epochs.
+    ta, tb, ga, gb, M : ndarray, shape (k,)
+        The pairs: their epochs (s), g at them, and M (g's units / s²).
+    worst : float
+        Largest g found so far.
+    lim : float
+        The tolerance on g (g's units).
+    t_seen, g_seen : list of ndarray
+        Appended to: every epoch evaluated and its g.
+    evals : int
+        Evaluations so far.
+
+    Returns
+    -------
+    bound : float
+        An upper bound of g over every pair (proven when all pairs were done), g's units.
+    evals : int
+        Evaluations after the bisection.
+    """
+    bound = -math.inf
+    for _ in range(_MAX_LEVELS + 1):
+        bnd = np.maximum(ga, gb) + M * (tb - ta) ** 2 / 8
+        done = bnd <= (worst + lim if worst > lim else min(lim, worst + lim))
+        if done.any():
+            bound = max(bound, float(bnd[done].max()))
+        if done.all() or evals > _MAX_EVALS:
+            if not done.all():
+                bound = max(bound, float(bnd[~done].max()))
+            return bound, evals
+        ta, tb, ga, gb, M = (v[~done] for v in (ta, tb, ga, gb, M))
+        tm = 0.5 * (ta + tb)
+        gm = np.asarray(evaluate(tm), dtype=float)
+        evals += tm.size
+        t_seen.append(tm), g_seen.append(gm)
+        worst = max(worst, float(gm.max()))
+        ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
+        ga, gb = np.concatenate([ga, gm]), np.concatenate([gm, gb])
+        M = np.concatenate([M, M])
+    return max(bound, float((np.maximum(ga, gb) + M * (tb - ta) ** 2 / 8).max())), evals
 
 
 def check_paths(plan, paths, *, tol: float = PATH_TOL) -> list[PathCheck]:

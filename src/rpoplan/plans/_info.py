@@ -67,6 +67,14 @@ class PlanInfo(MutableMapping):
         max ‖p(t)‖ on the dense check and at the grid nodes (dimensionless).
     lawden_ok : bool or None
         Lawden's necessary conditions hold (None: not applicable with caps, bounds or path constraints).
+    closest_approach : ClosestApproach
+        Minimum range to the target, overall and per coast arc (:attr:`Plan.closest_approach`).
+    keep_out : tuple of KeepOutCheck
+        Keep-out ellipsoids checked on the continuous trajectory (:mod:`rpoplan.safety`).
+    keep_out_rounds : int
+        Convex methods: separating half-space iterations that kept the trajectory outside the ellipsoids.
+    safety : SafetyReport
+        Passive abort safety: the free drift of every missed-burn case (:mod:`rpoplan.safety`).
     resolve : dict
         How a re-solve went: ``strategy`` and its details (``docs/convex.md``).
     extra : dict
@@ -96,6 +104,10 @@ class PlanInfo(MutableMapping):
     primer_max: float | None = None
     primer_max_nodes: float | None = None
     lawden_ok: bool | None = None
+    closest_approach: Any = None
+    keep_out: tuple | None = None
+    keep_out_rounds: int | None = None
+    safety: Any = None
     resolve: dict | None = None
     extra: dict = field(default_factory=dict)
 
@@ -176,6 +188,10 @@ class PlanInfo(MutableMapping):
             out["lawden_ok"] = self.lawden_ok  # null: not applicable (caps, bounds or path constraints)
         if self.path:
             out["path"] = [c.to_dict() for c in self.path]
+        if self.keep_out:
+            out["keep_out"] = [c.to_dict() for c in self.keep_out]
+        if self.safety is not None:
+            out["safety"] = self.safety.to_dict()
         out["fallbacks"] = list(self.fallbacks)
         return out
 

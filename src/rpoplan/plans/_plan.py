@@ -208,6 +208,16 @@ class Plan:
         return Trajectory(times=times, states=states)
 
     # ------------------------------------------------------------------ views
+    @property
+    def closest_approach(self):
+        """The minimum range to the target over the trajectory, overall and per coast arc, proven on the
+        continuous trajectory (:func:`rpoplan.plans.closest_approach`; computed once, kept in ``info``)."""
+        if self.info.closest_approach is None:
+            from ._approach import closest_approach
+
+            self.info.closest_approach = closest_approach(self)
+        return self.info.closest_approach
+
     def __repr__(self) -> str:
         u = self.scenario.length_unit
         solver = f", {self.solver} {self.status}" if self.solver else ""
@@ -261,6 +271,7 @@ class Plan:
         if self.status is not None:
             d["status"] = self.status
         d.update(self.info.to_json())
+        d["closest_approach"] = self.closest_approach.to_dict()
         return d
 
     def plot(self, path=None, **kwargs):

@@ -55,6 +55,18 @@ def plan_text(plan) -> str:
                    " continuous trajectory]")
         for c in checks:
             out.append(f"{c.label.ljust(lw)} {sig(c.margin, width=14)} {c.time:11.2f} {'yes' if c.proven else 'no':>7}")
+    ca = plan.closest_approach
+    out.append(f"\nclosest approach: {sig(ca.range)} {u} at t = {ca.time:.2f} s"
+               + ("" if ca.proven else " (not proven between samples)"))
+    if len(ca.arcs) > 1:
+        for a in ca.arcs:
+            out.append(f"  coast {a.start:11.2f} .. {a.end:11.2f} s: {sig(a.range, width=12)} {u} at t = {a.time:.2f} s")
+    for c in info.keep_out or ():
+        out.append(f"keep-out {c.label}: {'outside' if c.ok else 'ENTERED'}, margin {sig(c.margin)} {u} at"
+                   f" t = {c.time:.2f} s (scale factor {c.factor:.6f})"
+                   + (f" after {info.keep_out_rounds} separating half-space rounds" if info.keep_out_rounds else ""))
+    if info.safety is not None:
+        out.extend(info.safety.text_lines(u))
     out.append(f"\n(lengths in {u}, speeds in {u}/s, angles as given in the scenario)")
     return "\n".join(out)
 

@@ -47,6 +47,7 @@ from ._dispersion import parse_dispersion
 from ._glideslope import parse_glideslope
 from ._grid import parse_grid
 from ._path import parse_path
+from ._keep_out import check_zone_names, parse_keep_out, parse_safety
 from ._validate import components
 from ._validate import table as _table
 
@@ -62,6 +63,8 @@ EXTENSION_TABLES = {
     "grid": parse_grid,
     "path": parse_path,
     "dispersion": parse_dispersion,
+    "keep_out": parse_keep_out,
+    "safety": parse_safety,
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "target", "initial", "burn", "constraint")
@@ -367,6 +370,8 @@ def build(data: Mapping[str, Any], source: str | None) -> Scenario:
             # Each parser declares the context it needs (keyword-only arguments).
             accepted = inspect.signature(parser).parameters
             ext[key] = parser(d[key], **{k: v for k, v in context.items() if k in accepted})
+    if "safety" in ext:
+        check_zone_names(ext["safety"], ext.get("keep_out", ()))
     return Scenario(
         name=name,
         length_unit=unit,
