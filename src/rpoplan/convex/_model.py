@@ -23,6 +23,7 @@ from ..plans import InequalityError, Plan, active_mask, check_burn_limits, check
 from ..scenario import GridSpec, PathConstraint
 from . import _resolve
 from ._diagnose import diagnose_infeasible, run
+from ._keep_out import hold_keep_out
 from ._paths import path_constraints, path_family
 from ._primer import PrimerHistory, model_primer
 from ._settings import CONVEX_METHODS, DEFAULT_TOL, MAX_PATH_ROUNDS, REDUCED_SETTINGS
@@ -193,6 +194,14 @@ class ConvexModel:
         # re-solved for another state: solve for this model's own scenario.
         self.s0.save_value(np.array(self.system.scenario.s0, dtype=float))
         self.s_c.save_value(np.array(self.system.s_c, dtype=float))
+        plan = self._solve_paths(name, opts, verbose, polish, tol)
+        ext = self.system.scenario.extensions
+        if ext.get("keep_out"):  # the separating half-space iteration (Breger & How 2008)
+            plan = hold_keep_out(self, plan, lambda: self._solve_paths(name, opts, verbose, polish, tol))
+        return plan
+
+    def _solve_paths(self, name, opts, verbose, polish, tol) -> Plan:
+        """Solve, adding the epochs where a path constraint is broken between its samples, until it holds."""
         for rounds in range(MAX_PATH_ROUNDS + 1):
             plan = self._solve_once(name, opts, verbose, polish, tol)
             if not self.path:

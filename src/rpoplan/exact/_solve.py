@@ -6,6 +6,7 @@ import numpy as np
 
 from ..assembly import MAX_CONDITION, Controllability, LinearSystem, assemble, require_controllable
 from .._errors import NotSquareError, ScenarioError
+from ..safety import assess
 from ..plans import InequalityError, Plan, check_burn_limits, check_paths, check_plan, make_plan
 from ..scenario import Scenario
 
@@ -90,6 +91,7 @@ def solve_exact(scenario, *, max_condition: float = MAX_CONDITION) -> Plan:
     plan.info["max_relative_residual"] = checked["max_relative_residual"]
     plan.info["linearity"] = checked["linearity"]["ratio"]
     _check_inequalities(plan)
+    assess(plan)  # keep-out zones and passive safety, when the scenario has them: reported, not enforced
     return plan
 
 

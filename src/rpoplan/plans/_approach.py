@@ -33,7 +33,7 @@ import numpy as np
 from ._inequalities import PATH_TOL, bisect_bound
 
 __all__ = ["ArcApproach", "ClosestApproach", "closest_approach", "coast_arcs", "coast_samples", "coast_bounds", "coast_function",
-           "refine_minima"]
+           "refine_minima", "arc_approach"]
 
 # Samples per revolution of the model's phase and per arc (as for the path constraints).
 _PER_REV = 128
@@ -228,7 +228,7 @@ def closest_approach(plan, *, t_end: float | None = None, tol: float = PATH_TOL)
         return ClosestApproach(rho, sc.t0, rho, True, (arc,), 1)
     arcs, evals = [], 0
     for ta, tb in coast_arcs(plan, sc.t0, float(t_end)):
-        arc, n = _arc_approach(model, states, ta, tb, tol)
+        arc, n = arc_approach(model, states, ta, tb, tol)
         arcs.append(arc)
         evals += n
     best = min(arcs, key=lambda a: a.range)
@@ -236,7 +236,24 @@ def closest_approach(plan, *, t_end: float | None = None, tol: float = PATH_TOL)
                            tuple(arcs), evals)
 
 
-def _arc_approach(model, states, ta: float, tb: float, tol: float) -> tuple[ArcApproach, int]:
+def arc_approach(model, states, ta: float, tb: float, tol: float = PATH_TOL) -> tuple[ArcApproach, int]:
+    """The closest approach on one coast arc (module docstring).
+
+    Parameters
+    ----------
+    model : RelativeModel
+    states : callable
+        Epochs → states (k, 6): post-burn states of a plan, or a free drift.
+    ta, tb : float
+        The arc, s.
+    tol : float
+        Relative tolerance of the proof.
+
+    Returns
+    -------
+    arc : ArcApproach
+    evaluations : int
+    """
     # Post-burn states: the arc is the coast leaving ta; at tb (a burn) only the position is the arc's
     # (it is continuous at an impulse), so the range rate there is that of the coast before the burn.
     count = [0]

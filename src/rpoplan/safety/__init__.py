@@ -8,6 +8,23 @@ restriction of Breger & How 2008 that the convex methods iterate),
 (:attr:`rpoplan.Plan.closest_approach`).
 """
 
+from ._abort import AbortCase, SafetyReport, abort_cases, drift_states, passive_safety
 from ._zones import KeepOutCheck, check_keep_out, check_zone, plan_end, separating_halfspace
 
-__all__ = ["KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace"]
+__all__ = ["AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace", "assess"]
+
+
+def assess(plan) -> None:
+    """Check a plan's keep-out zones and passive safety (when the scenario has them) into ``plan.info``.
+
+    Sets ``keep_out`` (a tuple of :class:`KeepOutCheck`) and ``safety`` (a
+    :class:`SafetyReport`); the plan is reported as it is (an exact plan that
+    enters a zone is a finding, printed and in ``--json``, not an error).
+    """
+    ext = plan.scenario.extensions
+    zones = ext.get("keep_out", ())
+    if zones and plan.info.keep_out is None:
+        plan.info.keep_out = tuple(check_keep_out(plan, z) for z in zones)
+    spec = ext.get("safety")
+    if spec is not None and plan.info.safety is None:
+        plan.info.safety = passive_safety(plan, spec, zones)
