@@ -15,7 +15,9 @@ P = str(PROBLEMS) + "/"
 RUNS = {
     "solve": [["solve", P + "dannemiller-numerical-example.toml"],
               ["solve", P + "dannemiller-grid.toml", "--method", "min-fuel"],
-              ["solve", P + "dannemiller-overactuated-bounded.toml", "--method", "min-fuel"]],
+              ["solve", P + "dannemiller-overactuated-bounded.toml", "--method", "min-fuel"],
+              ["solve", P + "safety-keep-out-ellipsoid.toml", "--method", "min-fuel"],
+              ["solve", P + "safety-passive-abort.toml"]],
     "verify": [["verify", P + "dannemiller-numerical-example.toml"]],
     "verify-iterate": [["verify", P + "dannemiller-numerical-example.toml", "--iterate"]],
     "glideslope": [["glideslope", P + "glideslope-rbar-cygnus.toml", "--steps", "100", "--simulate"]],

@@ -89,3 +89,128 @@ def test_closest_approach_is_in_every_plan_output():
     d = plan.to_dict()
     assert d["closest_approach"]["range"] == pytest.approx(plan.closest_approach.range)
     assert "closest approach" in plan.summary()
+
+
+# ---------------------------------------------------------------- keep-out ellipsoids
+import dataclasses
+import tomllib
+
+from rpoplan.safety import check_keep_out
+
+KEEP_OUT = PROBLEMS / "safety-keep-out-ellipsoid.toml"
+ABORT = PROBLEMS / "safety-passive-abort.toml"
+
+
+def _toml(path) -> dict:
+    with open(path, "rb") as fh:
+        return tomllib.load(fh)
+
+
+def _without_zones(sc):
+    return dataclasses.replace(sc, extensions={k: v for k, v in sc.extensions.items() if k not in ("keep_out", "safety")})
+
+
+def _dense_factor(plan, zone, n=200_001):
+    sc = plan.scenario
+    a, b = zone.interval(sc.t0, plan.burns[-1].time)
+    t = np.unique(np.concatenate([np.linspace(a, b, n), plan.times[(plan.times >= a) & (plan.times <= b)]]))
+    return float(zone.factor(plan.trajectory(times=t).states[:, :3]).min())
+
+
+def test_the_bundled_hop_passes_through_the_ellipsoid_unless_the_iteration_holds_it_out():
+    sc = rpoplan.load_scenario(KEEP_OUT)
+    zone = sc.extensions["keep_out"][0]
+    free = rpoplan.solve(_without_zones(sc), method="min-fuel")
+    assert _dense_factor(free, zone) < 0.8  # the unconstrained optimum is well inside
+    plan = rpoplan.solve(sc, method="min-fuel")
+    c = plan.info.keep_out[0]
+    assert c.ok and c.proven and plan.info.keep_out_rounds >= 1
+    assert _dense_factor(plan, zone) >= 1.0 - 1e-6
+    assert plan.objective >= free.objective * (1 - 1e-9)  # a restriction costs at least the optimum
+    assert plan.to_dict()["keep_out_rounds"] == plan.info.keep_out_rounds
+
+
+@st.composite
+def random_keep_out(draw):
+    """Over-actuated plans (4 three-axis burns, full final state) and an ellipsoid about a point of the
+    unconstrained path, with random semi-axes and orientation."""
+    d = _toml(KEEP_OUT)
+    d["initial"]["state"] = [draw(st.floats(-3000, -800)), draw(st.floats(-300, 300)), draw(st.floats(-500, 500)),
+                             0.0, 0.0, 0.0]
+    d["constraint"][0].update(x=draw(st.floats(800, 3000)), z=draw(st.floats(-500, 500)))
+    q, _ = np.linalg.qr(np.array([[draw(st.floats(-1, 1)) for _ in range(3)] for _ in range(3)]) + 2 * np.eye(3))
+    axes = [draw(st.floats(150, 500)) for _ in range(3)]
+    centre = [draw(st.floats(-200, 200)) for _ in range(3)]
+    d["keep_out"] = [{"name": "zone", "semi_axes": axes, "centre": centre, "axes": q.T.tolist()}]
+    return d
+
+
+@given(random_keep_out())
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_the_convex_iteration_ends_outside_the_ellipsoid_at_no_less_cost(d):
+    sc = Scenario.from_dict(d)
+    zone = sc.extensions["keep_out"][0]
+    free = rpoplan.solve(_without_zones(sc), method="min-fuel")
+    plan = rpoplan.solve(sc, method="min-fuel")
+    c = plan.info.keep_out[0]
+    assert c.ok and c.proven
+    assert _dense_factor(plan, zone) >= 1.0 - 1e-6
+    assert plan.objective >= free.objective * (1 - 1e-7)
+
+
+# ---------------------------------------------------------------- passive abort safety
+def test_the_bundled_approach_is_not_passively_safe_when_its_braking_burn_is_missed():
+    plan = rpoplan.solve(ABORT)
+    s = plan.info.safety
+    assert not s.safe and [c.label for c in s.failing] == ["TPF missed"]
+    f = s.failing[0]
+    # The drift from just before TPF, evaluated independently: Φ(t, t_k) of the model applied to the
+    # pre-burn state from the plan's own trajectory, densely.
+    sc = plan.scenario
+    tk = plan.burns[1].time
+    pre = plan.trajectory(times=[tk]).states[0].copy()
+    pre[3:] -= plan.burns[1].dv
+    t = np.linspace(tk, tk + s.horizon, 400_001)
+    r = (sc.model.stm(t, tk) @ pre)[:, :3]
+    rho = np.linalg.norm(r, axis=1)
+    assert f.range == pytest.approx(rho.min(), rel=1e-7)
+    assert abs(f.time - t[np.argmin(rho)]) <= 2 * (t[1] - t[0]) + 1e-6 * s.horizon
+    zone = sc.extensions["keep_out"][0]
+    assert f.worst.factor == pytest.approx(zone.factor(r).min(), rel=1e-7)
+    assert f.worst.margin < 0
+    text = plan.summary()
+    assert "NOT safe: TPF missed" in text
+
+
+def test_enforced_passive_safety_is_safe():
+    d = _toml(ABORT)
+    mid = {"name": "MID", "after": "TPI", "degrees": 100.0, "components": ["x", "y", "z"]}
+    d["burn"] = [d["burn"][0], mid, {**d["burn"][1], "after": "MID", "degrees": 100.0}]
+    d["safety"]["enforce"] = True
+    plan = rpoplan.solve(Scenario.from_dict(d), method="min-fuel")
+    s = plan.info.safety
+    assert s.safe and s.rounds >= 1
+    for c in s.cases:  # each drift checked densely, independently of the proof
+        zone = plan.scenario.extensions["keep_out"][0]
+        b = next(b for b in plan.burns if b.name == c.burn)
+        pre = plan.trajectory(times=[b.time]).states[0].copy()
+        pre[3:] -= b.dv
+        t = np.linspace(b.time, b.time + s.horizon, 100_001)
+        assert zone.factor((plan.scenario.model.stm(t, b.time) @ pre)[:, :3]).min() >= 1 - 1e-6
+
+
+def test_keep_out_and_safety_tables_name_the_field_and_the_fix():
+    d = _toml(ABORT)
+    bad = [({"keep_out": [{"name": "k", "radius": -1.0}]}, "keep_out[0].radius"),
+           ({"keep_out": [{"name": "k", "radius": 1.0, "semi_axes": [1, 1, 1]}]}, "keep_out[0]"),
+           ({"keep_out": [{"name": "k", "radius": 1.0, "axes": [[1, 0, 0], [1, 0, 0], [0, 0, 1]]}]}, "keep_out[0].axes"),
+           ({"keep_out": [{"name": "k", "radious": 1.0}]}, "keep_out[0].radious"),
+           ({"safety": {"horizon_revolutions": 0.0}}, "safety.horizon_revolutions"),
+           ({"safety": {"horizon": 100.0, "zones": ["keep-out spere"]}}, "safety.zones[0]"),
+           ({"safety": {"horizon": 100.0, "enforce": "yes"}}, "safety.enforce")]
+    for patch, field in bad:
+        with pytest.raises(rpoplan.ScenarioError) as e:
+            Scenario.from_dict({**d, **patch})
+        assert e.value.field == field, (patch, e.value)
+    with pytest.raises(rpoplan.ScenarioError, match="did you mean 'keep-out sphere'"):
+        Scenario.from_dict({**d, "safety": {"horizon": 100.0, "zones": ["keep-out spere"]}})
