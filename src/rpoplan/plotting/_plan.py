@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ._common import anomaly_axis, check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis
+from ._safety import draw_safety_plane, draw_safety_range
 from ._data import is_planar, plan_curves, terminal_window
 
 __all__ = ["plot_plan", "plot_primer", "draw_orbital_plane", "draw_time_history", "draw_dv_bars", "draw_paths"]
@@ -262,6 +263,9 @@ def plot_plan(plan, path=None, *, n: int = 800, truth=None, fig=None):
     az.set_title(f"terminal phase (±{float(f'{half:.3g}'):g} {plan.scenario.length_unit} about the arrival)", fontsize=10)
     draw_orbital_plane(ax, plan, c, truth=truth, labels=False)
     draw_orbital_plane(az, plan, c, truth=truth, window=(xw, zw), legend=False, labels=False)
+    draw_safety_plane([ax, az], plan)  # keep-out zones, abort drifts, the closest approach
+    if is_planar(plan, c):
+        draw_safety_range(ay, plan)
     fig.suptitle(plan.scenario.name)
     thin_burn_names(fig)
     grid = plan.scenario.extensions.get("grid")
