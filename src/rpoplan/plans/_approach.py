@@ -151,19 +151,18 @@ def coast_bounds(model, t: np.ndarray, S: np.ndarray, centre=None) -> tuple[floa
 def coast_function(model, states, ta: float, tb: float, count: list | None = None):
     """The states of the coast arc leaving ta, as a function of epochs in [ta, tb].
 
-    ``states`` gives the plan's post-burn states; at tb (a burn) only the
-    position is the arc's (position is continuous at an impulse), so there the
-    coast from ta is used.  ``count[0]`` (when given) counts the evaluations.
+    ``states`` gives the plan's post-burn states; the arc is the coast
+    s(t) = Φ(t, ta) s(ta⁺) (one transition matrix per epoch, no superposition
+    over the burns), so at tb (a burn) it is the state just before the burn.
+    ``count[0]`` (when given) counts the evaluations.
     """
+    s_a = states([ta])[0]
+
     def coast(tm):
         tm = np.asarray(tm, dtype=float)
         if count is not None:
             count[0] += tm.size
-        Sm = states(tm)
-        end = tm >= tb
-        if end.any() and tb > ta:
-            Sm[end] = model.stm(tb, ta) @ states([ta])[0]
-        return Sm
+        return model.stm(tm, ta) @ s_a
 
     return coast
 
