@@ -107,13 +107,37 @@ class ClosestApproach:
 
 
 def coast_arcs(plan, a: float, b: float) -> list[tuple[float, float]]:
-    """The coast arcs of a plan between epochs a and b: cut at every burn that fires strictly inside."""
+    """The coast arcs of a plan between epochs a and b: cut at every burn that fires strictly inside.
+
+    Parameters
+    ----------
+    plan : Plan
+    a, b : float
+        The interval, s.
+
+    Returns
+    -------
+    arcs : list of (float, float)
+        Consecutive (start, end) epochs, s, covering [a, b].
+    """
     cuts = sorted({a, b} | {bt.time for bt in plan.burns if a < bt.time < b and bt.magnitude > 0.0})
     return list(zip(cuts[:-1], cuts[1:]))
 
 
 def coast_samples(model, ta: float, tb: float) -> np.ndarray:
-    """Epochs of one coast arc: 128 per revolution of the model's phase, at least 16 (both ends included)."""
+    """Epochs of one coast arc: 128 per revolution of the model's phase, at least 16 (both ends included).
+
+    Parameters
+    ----------
+    model : RelativeModel
+    ta, tb : float
+        The arc, s.
+
+    Returns
+    -------
+    ndarray
+        Increasing epochs from ta to tb, equally spaced in the model's phase.
+    """
     n = max(_PER_ARC, int(math.ceil(model.phase_span(ta, tb) * _PER_REV / (2 * math.pi)))) + 1
     return model.sample(ta, tb, n)
 
@@ -155,6 +179,20 @@ def coast_function(model, states, ta: float, tb: float, count: list | None = Non
     s(t) = Φ(t, ta) s(ta⁺) (one transition matrix per epoch, no superposition
     over the burns), so at tb (a burn) it is the state just before the burn.
     ``count[0]`` (when given) counts the evaluations.
+
+    Parameters
+    ----------
+    model : RelativeModel
+    states : callable
+        Epochs → the plan's post-burn states (k, 6).
+    ta, tb : float
+        The arc, s.
+    count : list of int, optional
+
+    Returns
+    -------
+    callable
+        Epochs (k,) → the coasting states (k, 6).
     """
     s_a = states([ta])[0]
 

@@ -65,7 +65,7 @@ def draw_safety_plane(axes, plan) -> None:
                 label="closest approach" if k == 0 else None)
         ax.set_xlim(*lims[0])
         ax.set_ylim(*lims[1])
-    if axes and (zones or drifts):
+    if axes:
         axes[0].legend(loc="best", fontsize=8)
 
 
