@@ -214,3 +214,49 @@ def test_keep_out_and_safety_tables_name_the_field_and_the_fix():
         assert e.value.field == field, (patch, e.value)
     with pytest.raises(rpoplan.ScenarioError, match="did you mean 'keep-out sphere'"):
         Scenario.from_dict({**d, "safety": {"horizon": 100.0, "zones": ["keep-out spere"]}})
+
+
+# ---------------------------------------------------------------- e/i-vector separation
+from rpoplan.safety import ei_vectors
+
+
+@given(st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6), st.floats(0.0, 2 * np.pi),
+       st.floats(-0.05, 0.05))
+@settings(max_examples=200, deadline=None)
+def test_the_guaranteed_radial_normal_distance_is_at_most_the_true_minimum(v, u, drift):
+    """Random relative orbits about a circular target: the guarantee never exceeds the minimum range over
+    a revolution (dense CW propagation), and the e/i vectors give the state back through D'Amico's forward
+    map (written here from the paper, not from the inverse)."""
+    n, a = 2 * np.pi / 5400.0, 6_778_137.0
+    rng = 1000.0
+    s = np.array([v[0] * rng, v[1] * rng, v[2] * rng, v[3] * rng * n, v[4] * rng * n, v[5] * rng * n])
+    s[3] += drift * s[2] * n  # a range of along-track drifts
+    da, dl, de, di, g = ei_vectors(s, u, n, a)
+    cu, su = np.cos(u), np.sin(u)
+    R = a * (da - de[0] * cu - de[1] * su)
+    T = a * (dl + 2 * de[0] * su - 2 * de[1] * cu)
+    N = a * (di[0] * su - di[1] * cu)
+    Rd = a * n * (de[0] * su - de[1] * cu)
+    Td = a * n * (-1.5 * da + 2 * (de[0] * cu + de[1] * su))
+    Nd = a * n * (di[0] * cu + di[1] * su)
+    back = np.array([T, -N, -R, Td, -Nd, -Rd])
+    assert np.allclose(back, s, rtol=0, atol=1e-9 * rng)
+    model = rpoplan.dynamics.CWModel(n)
+    t = np.linspace(0.0, 5400.0, 20_001)
+    r = (model.stm(t, 0.0) @ s)[:, :3]
+    rho = np.linalg.norm(r, axis=1)
+    assert g <= rho.min() * (1 + 1e-9) + 1e-9 * rng
+    rn = np.linalg.norm(r[:, 1:], axis=1)  # the radial–normal part, y and z
+    assert g <= rn.min() * (1 + 1e-9) + 1e-9 * rng
+
+
+def test_parallel_e_i_vectors_guarantee_their_common_size():
+    # δe ∥ δi, |δe| = |δi| = 1e-4, δa = 0: the radial–normal motion is a circle of radius a·1e-4.
+    n, a, u = 2 * np.pi / 5400.0, 7_000_000.0, 0.3
+    de = di = 1e-4 * np.array([np.cos(0.7), np.sin(0.7)])
+    cu, su = np.cos(u), np.sin(u)
+    R, T, N = a * (-de[0] * cu - de[1] * su), a * (2 * de[0] * su - 2 * de[1] * cu), a * (di[0] * su - di[1] * cu)
+    Rd, Td, Nd = a * n * (de[0] * su - de[1] * cu), 2 * a * n * (de[0] * cu + de[1] * su), a * n * (di[0] * cu + di[1] * su)
+    *_, g = ei_vectors([T, -N, -R, Td, -Nd, -Rd], u, n, a)
+    assert g == pytest.approx(a * 1e-4, rel=1e-12)
+    assert "e/i separation" in rpoplan.solve(PROBLEMS / "safety-keep-out-ellipsoid.toml", method="min-fuel").summary()

@@ -23,6 +23,7 @@ from ..plans import InequalityError, Plan, active_mask, check_burn_limits, check
 from ..scenario import GridSpec, PathConstraint
 from . import _resolve
 from ._diagnose import diagnose_infeasible, run
+from ..safety import assess
 from ._keep_out import hold_keep_out
 from ._paths import path_constraints, path_family
 from ._primer import PrimerHistory, model_primer
@@ -198,6 +199,7 @@ class ConvexModel:
         ext = self.system.scenario.extensions
         if ext.get("keep_out"):  # the separating half-space iteration (Breger & How 2008)
             plan = hold_keep_out(self, plan, lambda: self._solve_paths(name, opts, verbose, polish, tol))
+        assess(plan)  # what the iteration did not set: the e/i vectors, or safety when only checked
         return plan
 
     def _solve_paths(self, name, opts, verbose, polish, tol) -> Plan:

@@ -75,6 +75,9 @@ class PlanInfo(MutableMapping):
         Convex methods: separating half-space iterations that kept the trajectory outside the ellipsoids.
     safety : SafetyReport
         Passive abort safety: the free drift of every missed-burn case (:mod:`rpoplan.safety`).
+    ei_separation : tuple of EIVectors
+        Near-circular targets: the relative e/i vectors of each coast arc and the radial–normal distance
+        they guarantee (:mod:`rpoplan.safety`).
     resolve : dict
         How a re-solve went: ``strategy`` and its details (``docs/convex.md``).
     extra : dict
@@ -108,6 +111,7 @@ class PlanInfo(MutableMapping):
     keep_out: tuple | None = None
     keep_out_rounds: int | None = None
     safety: Any = None
+    ei_separation: tuple | None = None
     resolve: dict | None = None
     extra: dict = field(default_factory=dict)
 
@@ -192,6 +196,8 @@ class PlanInfo(MutableMapping):
             out["keep_out"] = [c.to_dict() for c in self.keep_out]
         if self.safety is not None:
             out["safety"] = self.safety.to_dict()
+        if self.ei_separation is not None:
+            out["ei_separation"] = [e.to_dict() for e in self.ei_separation]
         out["fallbacks"] = list(self.fallbacks)
         return out
 

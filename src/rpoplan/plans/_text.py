@@ -61,6 +61,11 @@ def plan_text(plan) -> str:
     if len(ca.arcs) > 1:
         for a in ca.arcs:
             out.append(f"  coast {a.start:11.2f} .. {a.end:11.2f} s: {sig(a.range, width=12)} {u} at t = {a.time:.2f} s")
+    if info.ei_separation:
+        e = min(info.ei_separation, key=lambda e: e.guaranteed)
+        angle = "δe or δi zero" if e.angle is None else f"e/i angle {e.angle:.1f}°"
+        out.append(f"e/i separation: smallest guaranteed radial–normal distance {sig(e.guaranteed)} {u}"
+                   f" (coast from t = {e.start:.2f} s, {angle})")
     for c in info.keep_out or ():
         out.append(f"keep-out {c.label}: {'outside' if c.ok else 'ENTERED'}, margin {sig(c.margin)} {u} at"
                    f" t = {c.time:.2f} s (scale factor {c.factor:.6f})"

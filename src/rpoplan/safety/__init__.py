@@ -9,13 +9,15 @@ restriction of Breger & How 2008 that the convex methods iterate),
 """
 
 from ._abort import AbortCase, SafetyReport, abort_cases, drift_states, passive_safety
+from ._eivec import MAX_ECCENTRICITY, EIVectors, ei_separation, ei_vectors
 from ._zones import KeepOutCheck, check_keep_out, check_zone, plan_end, separating_halfspace
 
-__all__ = ["AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace", "assess"]
+__all__ = ["MAX_ECCENTRICITY", "EIVectors", "ei_separation", "ei_vectors", "AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace", "assess"]
 
 
 def assess(plan) -> None:
-    """Check a plan's keep-out zones and passive safety (when the scenario has them) into ``plan.info``.
+    """Check a plan's keep-out zones and passive safety (when the scenario has them) into ``plan.info``,
+    with the e/i vectors of its coast arcs on a near-circular target.
 
     Sets ``keep_out`` (a tuple of :class:`KeepOutCheck`) and ``safety`` (a
     :class:`SafetyReport`); the plan is reported as it is (an exact plan that
@@ -28,3 +30,5 @@ def assess(plan) -> None:
     spec = ext.get("safety")
     if spec is not None and plan.info.safety is None:
         plan.info.safety = passive_safety(plan, spec, zones)
+    if plan.info.ei_separation is None:
+        plan.info.ei_separation = ei_separation(plan)
