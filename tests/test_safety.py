@@ -260,3 +260,49 @@ def test_parallel_e_i_vectors_guarantee_their_common_size():
     *_, g = ei_vectors([T, -N, -R, Td, -Nd, -Rd], u, n, a)
     assert g == pytest.approx(a * 1e-4, rel=1e-12)
     assert "e/i separation" in rpoplan.solve(PROBLEMS / "safety-keep-out-ellipsoid.toml", method="min-fuel").summary()
+
+
+def _two_body_min_range(sc, t0, s_lvlh, horizon, n_out=20_001):
+    """Minimum range of a free drift flown in two-body dynamics (chaser and target integrated inertially,
+    the relative state put on the circular target's LVLH axes at t0): independent of the linear model."""
+    from scipy.integrate import solve_ivp
+
+    mu = 3.986004418e14
+    n = sc.omega
+    a = (mu / n**2) ** (1 / 3)
+    th = n * t0
+    xh, yh, zh = np.array([-np.sin(th), np.cos(th), 0.0]), np.array([0.0, 0.0, -1.0]), -np.array([np.cos(th), np.sin(th), 0.0])
+    C = np.column_stack([xh, yh, zh])
+    r_lv, v_lv = np.asarray(s_lvlh[:3]), np.asarray(s_lvlh[3:])
+    w = np.array([0.0, -n, 0.0])  # the frame's rate in LVLH (about −y = the orbit normal)
+    rt, vt = -a * zh, a * n * xh
+    rc, vc = rt + C @ r_lv, vt + C @ (v_lv + np.cross(w, r_lv))
+
+    def f(t, y):
+        out = np.empty(12)
+        for k in (0, 6):
+            r = y[k:k + 3]
+            out[k:k + 3], out[k + 3:k + 6] = y[k + 3:k + 6], -mu * r / np.linalg.norm(r) ** 3
+        return out
+
+    t = np.linspace(0.0, horizon, n_out)
+    sol = solve_ivp(f, (0.0, horizon), np.concatenate([rt, vt, rc, vc]), t_eval=t, rtol=1e-12, atol=1e-6,
+                    method="DOP853")
+    rho = np.linalg.norm(sol.y[6:9] - sol.y[0:3], axis=0)
+    return float(rho.min()), float(rho.max()), a
+
+
+def test_abort_minimum_distances_agree_with_two_body_drifts():
+    plan = rpoplan.solve(ABORT)
+    sc = plan.scenario
+    s = plan.info.safety
+    for c in s.cases:
+        b = next(b for b in plan.burns if b.name == c.burn)
+        pre = plan.trajectory(times=[b.time]).states[0].copy()
+        pre[3:] -= b.dv
+        truth, rmax, a = _two_body_min_range(sc, b.time, pre, s.horizon)
+        # The linear model's error over the drift: the neglected second-order acceleration ~ (3/2) n² ρ²/a,
+        # integrated twice over the horizon.
+        expected = 1.5 * sc.omega**2 * rmax**2 / a * s.horizon**2 / 2
+        assert abs(truth - c.range) <= expected, (c, truth, expected)
+        assert abs(truth - c.range) <= 0.05 * c.range  # and the verdict stands: still deep inside the sphere
