@@ -10,7 +10,8 @@ Without a display the Agg back-end is selected.
 
 One module per figure kind: ``_plan`` (plans, the primer vector),
 ``_verify`` (truth model against CW), ``_glideslope``, ``_compare``
-(back-ends), ``_sweep`` (dispersion histograms), ``_html`` (the
+(back-ends), ``_sweep`` (dispersion histograms), ``_safety`` (keep-out zones, abort
+drifts, closest-approach markers), ``_html`` (the
 self-contained interactive viewer, with plotly), ``_common`` (files, the
 back-end, label placement).
 """

@@ -20,6 +20,7 @@ import numpy as np
 
 from .._format import sig
 from .._outputs import atomic_path, check_output_path
+from ._safety import abort_drifts, zone_surface
 from ._data import plan_curves, truth_errors
 
 __all__ = ["HTML_FORMATS", "check_html_path", "viewer_figure", "write_html", "SLIDER_STEPS"]
@@ -217,6 +218,13 @@ def _figure(result, kind, plan, n):
     span = float(np.max(hi - lo))
     for tr in _path_traces(go, sc.extensions.get("path", ()), span, u):
         add(tr)
+    for z in sc.extensions.get("keep_out", ()):  # keep-out zones and the abort drifts (dashed)
+        P = zone_surface(z)
+        add(go.Mesh3d(x=P[:, 0], y=P[:, 1], z=P[:, 2], alphahull=0, opacity=0.2, color="#d62728",
+                      name=f"keep-out {z.label}", showlegend=True, hoverinfo="name"))
+    for burn, kind, t, S in abort_drifts(plan):
+        add(go.Scatter3d(x=S[:, 0], y=S[:, 1], z=S[:, 2], mode="lines", line=dict(color="#7f7f7f", width=2, dash="dash"),
+                         name=f"abort: {burn} {kind}", customdata=t, hovertemplate=_hover(u)))
     # A sweep's own dispersion (the CLI's --sigma or --covariance may have replaced the scenario's).
     disp = result.dispersion if kind == "sweep" else sc.extensions.get("dispersion")
     if disp is not None:

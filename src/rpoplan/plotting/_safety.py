@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["zone_outline", "draw_safety_plane", "draw_safety_range"]
+__all__ = ["zone_outline", "zone_surface", "abort_drifts", "draw_safety_plane", "draw_safety_range"]
 
 # Samples of an outline and of an abort drift.
 _OUTLINE = 181
@@ -22,6 +22,18 @@ def zone_outline(zone) -> np.ndarray:
     L = np.linalg.cholesky(N @ N.T)
     th = np.linspace(0.0, 2.0 * np.pi, _OUTLINE)
     return zone.centre[[0, 2]] + (L @ np.vstack([np.cos(th), np.sin(th)])).T
+
+
+def zone_surface(zone, k: int = 16) -> np.ndarray:
+    """Points of a zone's surface, c + Uᵀ diag(a) w over a (k × 2k) grid of unit vectors w, shape (2k², 3)."""
+    th, ph = np.meshgrid(np.linspace(0.0, np.pi, k), np.linspace(0.0, 2.0 * np.pi, 2 * k))
+    w = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1).reshape(-1, 3)
+    return zone.centre + (w * zone.semi_axes) @ zone.axes
+
+
+def abort_drifts(plan):
+    """(burn, kind, times, states) of every abort drift of ``[safety]`` (empty without it), sampled for drawing."""
+    return _drifts(plan)
 
 
 def _drifts(plan):
