@@ -37,6 +37,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._units import to_metres
+from ..plans import coast_arcs
+from ._zones import plan_end
 
 __all__ = ["EIVectors", "ei_vectors", "ei_separation", "MAX_ECCENTRICITY"]
 
@@ -130,11 +132,12 @@ def ei_separation(plan) -> tuple[EIVectors, ...] | None:
         return None
     a = radius_m / to_metres(1.0, sc.length_unit)
     n = model.mean_motion
+    arcs = coast_arcs(plan, sc.t0, plan_end(plan))
+    states = plan.trajectory(times=np.array([ta for ta, _ in arcs], dtype=float)).states
     out = []
-    for arc in plan.closest_approach.arcs:
-        s = plan.trajectory(times=[arc.start]).states[0]
-        da, dl, de, di, g = ei_vectors(s, float(model.true_anomaly(arc.start)), n, a)
+    for (ta, tb), s in zip(arcs, states):
+        da, dl, de, di, g = ei_vectors(s, float(model.true_anomaly(ta)), n, a)
         ne, ni = float(np.linalg.norm(de)), float(np.linalg.norm(di))
         ang = math.degrees(math.acos(max(-1.0, min(1.0, float(de @ di) / (ne * ni))))) if ne * ni > 0 else None
-        out.append(EIVectors(arc.start, arc.end, da, dl, de, di, ang, g))
+        out.append(EIVectors(float(ta), float(tb), da, dl, de, di, ang, g))
     return tuple(out)
