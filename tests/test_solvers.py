@@ -60,6 +60,10 @@ CASES = {
     "molniya-exact": ("eccentric-molniya.toml", "exact", "QP", None),
     "gto-exact": ("eccentric-gto.toml", "exact", "QP", None),
     "leo-e0.001-exact": ("eccentric-leo-numerical-example.toml", "exact", "QP", None),
+    # The keep-out problems' targeting without the zones (the zones are not convex: their restriction is the
+    # convex methods' own iteration, tested in test_safety.py).
+    "abort-exact": ("safety-passive-abort.toml", "exact", "QP", None),
+    "keep-out-min-fuel": ("safety-keep-out-ellipsoid.toml", "min-fuel", "SOCP", None),
     "rbar-qp": ("glideslope-rbar-cygnus.toml", "glideslope", "QP", 200),
     "vbar-qp": ("glideslope-vbar-shuttle.toml", "glideslope", "QP", 200),
 }

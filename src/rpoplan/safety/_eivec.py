@@ -133,6 +133,8 @@ def ei_separation(plan) -> tuple[EIVectors, ...] | None:
     a = radius_m / to_metres(1.0, sc.length_unit)
     n = model.mean_motion
     arcs = coast_arcs(plan, sc.t0, plan_end(plan))
+    if not arcs:  # a plan that ends where it starts has no coast
+        return ()
     states = plan.trajectory(times=np.array([ta for ta, _ in arcs], dtype=float)).states
     out = []
     for (ta, tb), s in zip(arcs, states):
