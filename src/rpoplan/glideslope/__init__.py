@@ -62,6 +62,7 @@ _EXPORTS = {
     "solve_qp_model": "._qp_model",
     "RpopReference": "._rpop",
     "rpop_impulse": "._rpop",
+    "rpop_impulses": "._rpop",
     "rpop_reference": "._rpop",
     "rpop_transfer_time": "._rpop",
     "GlideslopeProblem": "..scenario._glideslope",
@@ -86,7 +87,7 @@ if TYPE_CHECKING:  # pragma: no cover
     )
     from ._qp import QP_SOLVERS, QPResult, build_qp, check_convergence, predicted_error, solve_qp
     from ._qp_model import ModelQPResult, solve_qp_model
-    from ._rpop import RpopReference, rpop_impulse, rpop_reference, rpop_transfer_time
+    from ._rpop import RpopReference, rpop_impulse, rpop_impulses, rpop_reference, rpop_transfer_time
     from ..scenario._glideslope import GlideslopeProblem, parse_glideslope
 
 
@@ -109,6 +110,7 @@ __all__ = [
     "rpop_reference",
     "rpop_transfer_time",
     "rpop_impulse",
+    "rpop_impulses",
     "state_costate_matrix",
     "eigenvalues",
     "ch_coefficients",
