@@ -287,8 +287,11 @@ def value_like(draw: Draw, orig) -> Any:
     """A replacement for ``orig``: an extreme number, a scaled original or a wrong type."""
     k = draw.integer(0, 9)
     if k <= 3 and isinstance(orig, (int, float)) and not isinstance(orig, bool):
-        v = orig * draw.choice(FACTORS)
-        return v if isinstance(v, float) and math.isfinite(v) else float(orig)
+        try:
+            v = orig * draw.choice(FACTORS)
+        except OverflowError:  # an int beyond any float (an earlier mutation's extreme)
+            return orig
+        return v if isinstance(v, float) and math.isfinite(v) else orig
     if k <= 7:
         return draw.choice(EXTREME)
     if isinstance(orig, list) and orig:
@@ -363,7 +366,10 @@ def gen_mutation(draw: Draw, d: dict) -> tuple:
             return ("del", ("description",))
         path, orig = draw.choice(leaves)
         f = draw.choice((0.5, 0.9, 0.99, 1.01, 1.1, 2.0))
-        return ("set", path, orig * f if orig else draw.choice((1.0, -1.0, 100.0)))
+        try:
+            return ("set", path, orig * f if orig else draw.choice((1.0, -1.0, 100.0)))
+        except OverflowError:  # an int beyond any float (an earlier mutation's extreme)
+            return ("set", path, orig)
     if fam == "leaf":
         leaves = _leaf_paths(d)
         if not leaves:

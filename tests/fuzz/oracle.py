@@ -242,9 +242,11 @@ def _oracle_ok(case: Case, run: Run, text: bytes, method: str) -> None:
     if not js:
         if not run.stdout.strip():
             _fail("no-output", "exit 0 printed nothing")
-        m = _NONFINITE_TEXT.search(run.stdout)
+        # The first line echoes the scenario's own name (which may be "nan"): the tables follow it.
+        head, _, body = run.stdout.partition("\n")
+        m = _NONFINITE_TEXT.search(body)
         if m:
-            i = m.start()
+            i = m.start() + len(head) + 1
             _fail("nonfinite-table", run.stdout[max(0, i - 200): i + 50])
         return
     try:
