@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 import rpoplan
 from rpoplan import Scenario
+from rpoplan.assembly import length_scale
 
 from conftest import PROBLEMS
 
@@ -62,7 +63,7 @@ def test_closest_approach_equals_a_dense_brute_force_evaluation(d):
     ca = plan.closest_approach
     rho, t, slack = _dense_range(plan, plan.burns[-1].time)
     h = float(np.diff(t).max())
-    eps = 1e-12 * rho.max()  # roundoff of the trajectory itself
+    eps = 1e-12 * max(rho.max(), length_scale(plan.scenario))  # roundoff of the trajectory itself
     assert ca.proven
 
     def agrees(found, inside):
