@@ -64,6 +64,10 @@ CASES = {
     "perturbed-exact": ("perturbed-leo-numerical-example.toml", "exact", "QP", None),
     "tle-exact": ("tle-cargo-to-station.toml", "exact", "QP", None),
     "elements-exact": ("elements-leo-phasing.toml", "exact", "QP", None),
+    # The keep-out problems' targeting without the zones (the zones are not convex: their restriction is the
+    # convex methods' own iteration, tested in test_safety.py).
+    "abort-exact": ("safety-passive-abort.toml", "exact", "QP", None),
+    "keep-out-min-fuel": ("safety-keep-out-ellipsoid.toml", "min-fuel", "SOCP", None),
     "rbar-qp": ("glideslope-rbar-cygnus.toml", "glideslope", "QP", 200),
     "vbar-qp": ("glideslope-vbar-shuttle.toml", "glideslope", "QP", 200),
     "vbar-dispersed-qp": ("glideslope-vbar-dispersed.toml", "glideslope", "QP", 200),

@@ -50,6 +50,7 @@ from ._truth import parse_truth
 from ._grid import parse_grid
 from ._path import parse_path
 from ._spacecraft import parse_spacecraft
+from ._keep_out import check_zone_names, parse_keep_out, parse_safety
 from ._validate import components
 from ._validate import table as _table
 
@@ -67,6 +68,8 @@ EXTENSION_TABLES = {
     "dispersion": parse_dispersion,
     "truth": parse_truth,
     "spacecraft": parse_spacecraft,
+    "keep_out": parse_keep_out,
+    "safety": parse_safety,
 }
 
 _TOP_KEYS = ("name", "description", "length_unit", "epoch", "relative_frame", "target", "chaser", "initial", "burn",
@@ -404,6 +407,8 @@ def build(data: Mapping[str, Any], source: str | None) -> Scenario:
             # Each parser declares the context it needs (keyword-only arguments).
             accepted = inspect.signature(parser).parameters
             ext[key] = parser(d[key], **{k: v for k, v in context.items() if k in accepted})
+    if "safety" in ext:
+        check_zone_names(ext["safety"], ext.get("keep_out", ()))
     return Scenario(
         name=name,
         length_unit=unit,

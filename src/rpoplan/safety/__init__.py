@@ -1,0 +1,34 @@
+"""Trajectory safety: keep-out ellipsoids on the continuous trajectory and passive abort safety.
+
+The layer above the plans: :func:`check_keep_out` (a ``[[keep_out]]`` zone on
+a plan, proven between samples), :func:`separating_halfspace` (the convex
+restriction of Breger & How 2008 that the convex methods iterate),
+:func:`passive_safety` (the free drift of every missed-burn case of
+``[safety]``).  The closest approach of every plan is the plans' own
+(:attr:`rpoplan.Plan.closest_approach`).
+"""
+
+from ._abort import AbortCase, SafetyReport, abort_cases, drift_states, passive_safety
+from ._eivec import MAX_ECCENTRICITY, EIVectors, ei_separation, ei_vectors
+from ._zones import KeepOutCheck, check_keep_out, check_zone, plan_end, separating_halfspace
+
+__all__ = ["MAX_ECCENTRICITY", "EIVectors", "ei_separation", "ei_vectors", "AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace", "assess"]
+
+
+def assess(plan) -> None:
+    """Check a plan's keep-out zones and passive safety (when the scenario has them) into ``plan.info``,
+    with the e/i vectors of its coast arcs on a near-circular target.
+
+    Sets ``keep_out`` (a tuple of :class:`KeepOutCheck`) and ``safety`` (a
+    :class:`SafetyReport`); the plan is reported as it is (an exact plan that
+    enters a zone is a finding, printed and in ``--json``, not an error).
+    """
+    ext = plan.scenario.extensions
+    zones = ext.get("keep_out", ())
+    if zones and plan.info.keep_out is None:
+        plan.info.keep_out = tuple(check_keep_out(plan, z) for z in zones)
+    spec = ext.get("safety")
+    if spec is not None and plan.info.safety is None:
+        plan.info.safety = passive_safety(plan, spec, zones)
+    if plan.info.ei_separation is None:
+        plan.info.ei_separation = ei_separation(plan)
