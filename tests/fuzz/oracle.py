@@ -242,11 +242,17 @@ def _oracle_ok(case: Case, run: Run, text: bytes, method: str) -> None:
     if not js:
         if not run.stdout.strip():
             _fail("no-output", "exit 0 printed nothing")
-        # The first line echoes the scenario's own name (which may be "nan"): the tables follow it.
-        head, _, body = run.stdout.partition("\n")
-        m = _NONFINITE_TEXT.search(body)
+        # The output echoes the scenario's own name (which may be "nan"): blank it out, keep every table line.
+        out = run.stdout
+        try:
+            name = tomllib.loads(text.decode("utf-8-sig")).get("name")
+        except (ValueError, UnicodeDecodeError):
+            name = None
+        if isinstance(name, str) and name:
+            out = out.replace(name, " " * len(name))
+        m = _NONFINITE_TEXT.search(out)
         if m:
-            i = m.start() + len(head) + 1
+            i = m.start()
             _fail("nonfinite-table", run.stdout[max(0, i - 200): i + 50])
         return
     try:
