@@ -65,7 +65,7 @@ def assembly_rows() -> list:
     rows = []
     for label, dyn, target in (("SS", "schweighart-sedwick", "≤ 5×"), ("Koenig J2", "koenig-j2", "≤ 5× (issue)")):
         doc = copy.deepcopy(cw_doc)
-        doc["target"].update({"inclination_deg": 51.6, "dynamics": dyn})
+        doc["target"].update({"i_deg": 51.6, "dynamics": dyn})
         ratios, tc, ts = [], [], []
         for _ in range(7):
             cws = [rpoplan.Scenario.from_dict(cw_doc) for _ in range(100)]
@@ -86,8 +86,8 @@ def assembly_rows() -> list:
 
 
 # --------------------------------------------------------------------------- the miss table
-LEO = {"altitude": 420.0, "inclination_deg": 51.6}
-ECC = {"perigee_altitude": 500.0, "eccentricity": 0.1, "inclination_deg": 63.4, "true_anomaly_deg": 30.0}
+LEO = {"altitude": 420.0, "i_deg": 51.6}
+ECC = {"perigee_altitude": 500.0, "eccentricity": 0.1, "i_deg": 63.4, "true_anomaly_deg": 30.0}
 TRUTH = {"j2": True, "drag": True, "target_ballistic_coefficient": 100.0, "chaser_ballistic_coefficient": 50.0}
 
 
@@ -143,11 +143,14 @@ def formation_rows() -> list:
     for u0 in (0.0, 1.0):
         i = math.radians(51.6)
         tm = TruthModel(orbit, frame="rectilinear", perturbations=Perturbations(("j2",), inclination=i, node_angle=u0))
-        ss, cw = SSModel(n, r, i, theta_ref=u0), CWModel(n)
-        kg = KoenigModel(r, 0.0, i, orbit.mu, theta_ref=u0)
+        # The J2 models as a scenario builds them: osculating states, mean orbits (docs/perturbations.md).
+        ss, cw = SSModel(n, r, i, theta_ref=u0, osculating=True), CWModel(n)
+        kg = KoenigModel(r, 0.0, i, orbit.mu, theta_ref=u0, osculating=True)
         for name, s0 in (("along-track 1 km", [1000.0, 0, 0, 0, 0, 0]),
+                         ("along-track 100 m", [100.0, 0, 0, 0, 0, 0]),
                          ("2:1 ellipse, 1 km", [0, 0, 500.0, 2 * n * 500.0, 0, 0]),
-                         ("cross-track 1 km", [0, 1000.0, 0, 0, 0, 0])):
+                         ("cross-track 1 km", [0, 1000.0, 0, 0, 0, 0]),
+                         ("cross-track velocity, 1 km", [0, 0, 0, 0, 1000.0 * n, 0])):
             s0 = np.array(s0)
             x = tm.propagate(0.0, s0, times).states[-1, :3]
             e_ss = float(np.linalg.norm(x - (ss.stm(times[-1], 0.0) @ s0)[:3]))
@@ -191,7 +194,8 @@ def main() -> int:
         "",
         "## 1-km formations after 10 revolutions in the J2 truth (500 km, i = 51.6°)",
         "",
-        "The linear models propagate the osculating relative state of the truth at t0.",
+        "The truth's osculating relative state at t0 is fed to each model; SS and Koenig map it through the mean",
+        "orbits (first-order Brouwer–Lyddane), CW propagates it as it is.",
         "",
         "The target starts at the ascending node (u₀ = 0) or one radian later.",
         "Rectilinear frame (the Koenig model's); its relative state is fed to each model.",

@@ -28,7 +28,8 @@ from bisect import bisect_right
 
 import numpy as np
 
-__all__ = ["J2", "J3", "J4", "ZONAL", "R_GRAVITY", "OMEGA_EARTH", "ATMOSPHERE", "density", "TRUTH_TERMS"]
+__all__ = ["J2", "J3", "J4", "ZONAL", "R_GRAVITY", "OMEGA_EARTH", "ATMOSPHERE", "density", "TRUTH_TERMS",
+           "j2_acceleration"]
 
 _C20, _C30, _C40 = -0.484165371736e-3, 0.957254173792e-6, 0.539873863789e-6
 
@@ -74,3 +75,14 @@ def density(h: float) -> float:
     """
     k = max(0, bisect_right(_H0, h) - 1)
     return _RHO0[k] * math.exp(-(h - _H0[k]) / _HS[k])
+
+
+def j2_acceleration(r, mu: float, j2: float = J2, r_eq: float = R_GRAVITY) -> np.ndarray:
+    """The J2 acceleration at equatorial position(s) r (..., 3), m/s²: the gradient of the potential's J2 term,
+    −(3/2) J2 μ a_e²/r⁵ [x (1 − 5s²), y (1 − 5s²), z (3 − 5s²)], s = z/r."""
+    r = np.asarray(r, dtype=float)
+    R2 = np.sum(r * r, axis=-1)
+    s2 = r[..., 2] ** 2 / R2
+    c = -1.5 * j2 * mu * r_eq**2 / (R2 * R2 * np.sqrt(R2))
+    return c[..., None] * np.stack([r[..., 0] * (1 - 5 * s2), r[..., 1] * (1 - 5 * s2), r[..., 2] * (3 - 5 * s2)],
+                                   axis=-1)

@@ -48,6 +48,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ._gravity import J2, R_GRAVITY
 from ._kepler import mean_from_true
+from ._meanosc import MeanChief
 from ._model import RelativeModel
 from ._ya import YAModel
 
@@ -241,6 +242,12 @@ class KoenigModel(RelativeModel):
         Ω and ω at ``t_ref``, rad.
     j2, r_eq : float
         J2 and its reference radius (EGM96 by default); j2 = 0 is the Keplerian motion (Yamanaka–Ankersen's).
+    osculating : bool
+        False (default): the elements are mean elements and the states the matrix maps are mean relative
+        states (the paper's).  True: the elements at ``t_ref`` are osculating (a scenario's, the truth's); the
+        target's mean elements are theirs under the first-order Brouwer–Lyddane map and the states are
+        osculating relative states, Φ = D(t₂)⁻¹ T(t₂) Φ_ROE T(t₁)⁻¹ D(t₁) with D(t) the linearised osculating →
+        mean relative state map about the mean orbit at t (:class:`rpoplan.dynamics._meanosc.MeanChief`).
     """
 
     a: float
@@ -253,6 +260,7 @@ class KoenigModel(RelativeModel):
     argument_of_perigee: float = 0.0
     j2: float = J2
     r_eq: float = R_GRAVITY
+    osculating: bool = False
     name = "koenig-j2"
     label = "KGD"  # short name in tables and figures
 
@@ -266,13 +274,22 @@ class KoenigModel(RelativeModel):
         object.__setattr__(self, "inclination", i)
         object.__setattr__(self, "_kepler", YAModel(self.a, self.e, self.mu, t_ref=self.t_ref,
                                                      theta_ref=self.theta_ref))
-        object.__setattr__(self, "_rates", secular_rates(self.a, self.e, i, self.mu, self.j2, self.r_eq))
-        object.__setattr__(self, "_M0", float(mean_from_true(self.theta_ref, self.e)))
+        M0 = float(mean_from_true(self.theta_ref, self.e))
+        chief = None
+        mean = (self.a, self.e, i, self.raan, self.argument_of_perigee, M0)
+        if self.osculating and self.j2 != 0.0:
+            chief = MeanChief(mean, self.t_ref, self.mu,
+                              lambda a, e, inc: secular_rates(a, e, inc, self.mu, self.j2, self.r_eq), self.j2, self.r_eq)
+            mean = chief.mean
+        object.__setattr__(self, "_chief", chief)
+        # The mean elements at t_ref that the ROE and their drift use: (a, e, i, Ω, ω, M).
+        object.__setattr__(self, "_mean", tuple(float(v) for v in mean))
+        object.__setattr__(self, "_rates", secular_rates(mean[0], mean[1], mean[2], self.mu, self.j2, self.r_eq))
         object.__setattr__(self, "_memo", {})
 
     def __getstate__(self):
         return {f: getattr(self, f) for f in ("a", "e", "inclination", "mu", "t_ref", "theta_ref", "raan",
-                                              "argument_of_perigee", "j2", "r_eq")}
+                                              "argument_of_perigee", "j2", "r_eq", "osculating")}
 
     def __setstate__(self, state):
         for k, v in state.items():
@@ -288,16 +305,22 @@ class KoenigModel(RelativeModel):
         return self.e
 
     def _elements(self, t):
-        """The chief's (λ, eₓ, e_y, Ω) at t under the secular drift."""
+        """The chief's mean (λ, eₓ, e_y, Ω) at t under the secular drift."""
         dt = np.asarray(t, dtype=float) - self.t_ref
         r = self._rates
-        om = self.argument_of_perigee + r["om"] * dt
-        lam = self._M0 + self.argument_of_perigee + r["lam"] * dt
-        return lam, self.e * np.cos(om), self.e * np.sin(om), self.raan + r["node"] * dt
+        a, e, _, node, argp, M0 = self._mean
+        om = argp + r["om"] * dt
+        lam = M0 + argp + r["lam"] * dt
+        return lam, e * np.cos(om), e * np.sin(om), node + r["node"] * dt
 
     def _T(self, t):
+        """∂(LVLH state)/∂(ROE) at epochs t: the mean relative state's, or with ``osculating`` the osculating one's
+        (D(t)⁻¹ T(t))."""
         lam, ex, ey, node = self._elements(t)
-        return roe_to_lvlh_matrix(self.a, lam, ex, ey, self.inclination, node, self.mu)
+        T = roe_to_lvlh_matrix(self._mean[0], lam, ex, ey, self._mean[2], node, self.mu)
+        if self._chief is not None:
+            T = self._chief.maps(t)[1] @ T
+        return T
 
     #: Most epochs memoised (then the memo starts afresh): 2 × 36 doubles each, ~60 MB at the limit.
     MEMO_LIMIT = 100_000
@@ -325,7 +348,7 @@ class KoenigModel(RelativeModel):
     def stm(self, t_to, t_from) -> np.ndarray:
         t_to, t_from = np.broadcast_arrays(np.asarray(t_to, dtype=float), np.asarray(t_from, dtype=float))
         _, ex0, ey0, _ = self._elements(t_from)
-        P = koenig_roe_stm(t_to - t_from, ex0, ey0, self.inclination, self._rates)
+        P = koenig_roe_stm(t_to - t_from, ex0, ey0, self._mean[2], self._rates)
         # T and T⁻¹ once per distinct epoch (a grid's plan check asks for every (time, burn) pair), memoised.
         u, idx = np.unique(np.concatenate([t_to.ravel(), t_from.ravel()]), return_inverse=True)
         T, Ti = self._factors(u)

@@ -46,6 +46,9 @@ import numpy as np
 from .._errors import ScenarioError
 from ._cw import check_mean_motion
 from ._gravity import J2, R_GRAVITY
+from ._kepler import true_from_mean
+from ._koenig import secular_rates
+from ._meanosc import MeanChief, stm_accel_rows
 from ._model import RelativeModel
 
 __all__ = ["SSModel", "ss_constants", "ss_inplane"]
@@ -149,6 +152,11 @@ class SSModel(RelativeModel):
         ω, rad: the argument of latitude is u = ω + θ.
     j2, r_eq : float
         J2 and its reference radius (default EGM96, :mod:`rpoplan.dynamics._gravity`); j2 = 0 is CW.
+    osculating : bool
+        False (default): the states the matrix maps are mean relative states, the paper's.  True: they are
+        osculating (a scenario's, the truth's); the target's elements (r, e = 0, i, Ω = 0, ω, θ at ``t_ref``)
+        are osculating too, and Φ = D(t₂)⁻¹ Φ_SS D(t₁) with D(t) the linearised osculating → mean relative
+        state map about the target's mean orbit at t (:class:`rpoplan.dynamics._meanosc.MeanChief`).
     """
 
     omega: float
@@ -159,6 +167,7 @@ class SSModel(RelativeModel):
     argument_of_perigee: float = 0.0
     j2: float = J2
     r_eq: float = R_GRAVITY
+    osculating: bool = False
     name = "schweighart-sedwick"
     label = "SS"  # short name in tables and figures
 
@@ -173,7 +182,20 @@ class SSModel(RelativeModel):
         if not (math.isfinite(r) and r > self.r_eq):
             raise ScenarioError(f"orbit radius must exceed the Earth's, got {r!r} m", field="target")
         object.__setattr__(self, "inclination", i)
-        for k_, v in ss_constants(self.omega, r, i, self.j2, self.r_eq).items():
+        chief = None
+        n, u0 = self.omega, self.argument_of_perigee + self.theta_ref
+        if self.osculating and self.j2 != 0.0:
+            mu = self.omega**2 * r**3
+            chief = MeanChief((r, 0.0, i, 0.0, self.argument_of_perigee, self.theta_ref), self.t_ref, mu,
+                              lambda a, e, inc: secular_rates(a, e, inc, mu, self.j2, self.r_eq), self.j2, self.r_eq)
+            # The paper's reference orbit is the mean one: its radius, rate, inclination and argument of latitude.
+            a_m, e_m, i, _, om_m, M_m = chief.mean
+            r, n = a_m, math.sqrt(mu / a_m**3)
+            u0 = om_m + float(true_from_mean(M_m, e_m))
+        object.__setattr__(self, "_chief", chief)
+        object.__setattr__(self, "_n", n)
+        object.__setattr__(self, "_u0", u0)
+        for k_, v in ss_constants(n, r, i, self.j2, self.r_eq).items():
             object.__setattr__(self, "_" + k_, v)
 
     @property
@@ -187,7 +209,7 @@ class SSModel(RelativeModel):
 
     def _u(self, t):
         """The reference's argument of latitude in the model, advancing at k."""
-        return self.argument_of_perigee + self.theta_ref + self._k * (np.asarray(t, dtype=float) - self.t_ref)
+        return self._u0 + self._k * (np.asarray(t, dtype=float) - self.t_ref)
 
     def _M(self, u):
         k, g = self._k, self._g
@@ -206,11 +228,25 @@ class SSModel(RelativeModel):
         M[..., 1, 0], M[..., 1, 1] = -(k - g) * cu / det, su / det
         return M
 
+    def prepare(self, epochs) -> None:
+        """With ``osculating``: form the osculating ↔ mean maps at these epochs once."""
+        if self._chief is not None:
+            self._chief.maps(np.unique(np.asarray(epochs, dtype=float)))
+
     def stm(self, t_to, t_from) -> np.ndarray:
         t_to, t_from = np.broadcast_arrays(np.asarray(t_to, dtype=float), np.asarray(t_from, dtype=float))
+        out = self._mean_stm(t_to, t_from)
+        if self._chief is not None:
+            _, Di = self._chief.maps(t_to)
+            D, _ = self._chief.maps(t_from)
+            out = Di @ out @ D
+            out[t_to == t_from] = np.eye(6)  # Φ(t, t) = I exactly
+        return out
+
+    def _mean_stm(self, t_to, t_from) -> np.ndarray:
         tau = t_to - t_from
         out = np.zeros(tau.shape + (6, 6))
-        P = ss_inplane(self.omega, self._c, tau)
+        P = ss_inplane(self._n, self._c, tau)
         out[..., np.array(_IN)[:, None], np.array(_IN)[None, :]] = P
         T = np.zeros(tau.shape + (2, 2))
         T[..., 0, 0] = T[..., 1, 1] = 1.0
@@ -221,8 +257,13 @@ class SSModel(RelativeModel):
         out[..., 4, 1], out[..., 4, 4] = Y[..., 1, 0], Y[..., 1, 1]
         return out
 
+    #: Step of the central differences of :meth:`accel_rows` with ``osculating``, in units of 1/local_rate(t).
+    ACCEL_STEP = 3e-4
+
     def accel_rows(self, t) -> np.ndarray:
-        n, c, k, g = self.omega, self._c, self._k, self._g
+        if self._chief is not None:  # D(t) varies with t: the rows of d/dt′ Φ(t′, t) at t′ = t
+            return stm_accel_rows(self.stm, self.local_rate, t, self.ACCEL_STEP)
+        n, c, k, g = self._n, self._c, self._k, self._g
         u = self._u(t)
         su, cu = np.sin(u), np.cos(u)
         det = k - g * cu * cu
@@ -252,7 +293,7 @@ class SSModel(RelativeModel):
         return t + degrees * (self.period / 360.0)
 
     def _fastest(self) -> float:
-        return max(self._k, self.omega * self._c, self.omega)
+        return max(self._k, self._n * self._c, self.omega)
 
     def local_rate(self, t):
         return np.full(np.shape(t), self._fastest()) if np.ndim(t) else self._fastest()

@@ -147,10 +147,11 @@ class Target:
             elif self.dynamics == "koenig-j2":
                 m = KoenigModel(self.radius_m, self.eccentricity, self.inclination, self.mu, t_ref=self.epoch,
                                 theta_ref=self.true_anomaly, raan=self.raan,
-                                argument_of_perigee=self.argument_of_perigee)
+                                argument_of_perigee=self.argument_of_perigee, osculating=True)
             elif self.dynamics == "schweighart-sedwick":
                 m = SSModel(self.omega, self.radius_m, self.inclination, t_ref=self.epoch,
-                            theta_ref=self.true_anomaly, argument_of_perigee=self.argument_of_perigee)
+                            theta_ref=self.true_anomaly, argument_of_perigee=self.argument_of_perigee,
+                            osculating=True)
             else:
                 m = YAModel(self.radius_m, self.eccentricity, self.mu, t_ref=self.epoch, theta_ref=self.true_anomaly)
             object.__setattr__(self, "_model", m)
