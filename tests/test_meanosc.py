@@ -40,22 +40,24 @@ def _j2_rhs(t, X):
     return np.concatenate([X[3:], acc])
 
 
-def _round_trip_error(el, j2):
+def _round_trip_error(el, j2, long_period=True):
     """|state(osc → mean → osc) − state(osc)|, m."""
-    back = mean_to_osculating(osculating_to_mean(el, j2=j2), j2=j2)
+    back = mean_to_osculating(osculating_to_mean(el, j2=j2, long_period=long_period), j2=j2, long_period=long_period)
     return float(np.linalg.norm(elements_to_rv(back, MU)[:3] - elements_to_rv(el, MU)[:3]))
 
 
 @settings(max_examples=40, deadline=None)
 @given(alt=st.floats(300e3, 2000e3), e=st.floats(0.0, 0.3), i=st.floats(5.0, 175.0),
-       node=st.floats(-math.pi, math.pi), om=st.floats(-math.pi, math.pi), M=st.floats(-math.pi, math.pi))
-def test_round_trip_is_second_order_in_j2(alt, e, i, node, om, M):
-    # Away from the critical inclinations (63.4°, 116.6°), where the long-period terms are singular.
-    if min(abs(i - 63.435), abs(i - 116.565)) < 4.0:
+       node=st.floats(-math.pi, math.pi), om=st.floats(-math.pi, math.pi), M=st.floats(-math.pi, math.pi),
+       long_period=st.booleans())
+def test_round_trip_is_second_order_in_j2(alt, e, i, node, om, M, long_period):
+    # With the long-period terms: away from the critical inclinations (63.4°, 116.6°), where they are singular;
+    # the short-period map is regular at every inclination.
+    if long_period and min(abs(i - 63.435), abs(i - 116.565)) < 4.0:
         return
     a = (6378137.0 + alt) / (1.0 - e)  # perigee above 300 km
     el = (a, e, math.radians(i), node, om, M)
-    e1, e2 = _round_trip_error(el, 4 * J2_), _round_trip_error(el, 2 * J2_)
+    e1, e2 = _round_trip_error(el, 4 * J2_, long_period), _round_trip_error(el, 2 * J2_, long_period)
     if e1 < 1e-6 * a * (4 * J2_) ** 2:  # a configuration where the second-order term vanishes: nothing to scale
         return
     # Error ∝ J2²: halving J2 divides it by 4 (the O(J2³) remainder allows ±20% at 4 × J2).
@@ -64,16 +66,17 @@ def test_round_trip_is_second_order_in_j2(alt, e, i, node, om, M):
     assert e1 < 0.05 * (4 * J2_) * a
 
 
-@pytest.mark.parametrize("e, inc", [(0.001, 51.6), (0.05, 63.0 - 20.0), (0.0, 97.4), (0.3, 28.5)])
-def test_mean_elements_are_constant_along_a_j2_trajectory(e, inc):
+@pytest.mark.parametrize("e, inc, long_period", [(0.001, 51.6, True), (0.05, 43.0, True), (0.0, 97.4, True),
+                                                 (0.3, 28.5, True), (0.001, 51.6, False), (0.1, 63.435, False)])
+def test_mean_elements_are_constant_along_a_j2_trajectory(e, inc, long_period):
     a = (6378137.0 + 500e3) / (1.0 - e)
     el_mean = (a, e, math.radians(inc), 0.3, 1.0, 0.5)
-    X0 = elements_to_rv(mean_to_osculating(el_mean), MU)
+    X0 = elements_to_rv(mean_to_osculating(el_mean, long_period=long_period), MU)
     T = 2 * math.pi * math.sqrt(a**3 / MU)
     ts = np.linspace(0.0, 3 * T, 181)
     sol = solve_ivp(_j2_rhs, (0.0, ts[-1]), X0, method="DOP853", rtol=1e-12, atol=1e-6, t_eval=ts)
     osc = np.array([rv_to_elements(x, MU) for x in sol.y.T])
-    mean = np.array([osculating_to_mean(o) for o in osc])
+    mean = np.array([osculating_to_mean(o, long_period=long_period) for o in osc])
     # The osculating a oscillates by kilometres (O(J2 a)); the mean a is constant to O(J2² a) (measured ≥ 600×).
     assert np.ptp(osc[:, 0]) > 5e3
     assert np.ptp(mean[:, 0]) * 50.0 < np.ptp(osc[:, 0])
@@ -201,3 +204,19 @@ def test_scenario_models_are_osculating():
                      {"name": "B2", "after": "B1", "revolutions": 1.25, "components": ["x", "y", "z"]}],
             "constraint": [{"at": "B2", "x": 0.0, "y": 0.0, "z": 0.0}]})
         assert sc.target.model.osculating
+
+
+def test_osculating_koenig_is_first_order_in_j2_at_the_critical_inclination():
+    """The models' map (short-period terms only) is regular at i = 63.4°: the osculating Koenig STM departs from the
+    Keplerian one (Yamanaka–Ankersen's) linearly in J2 (with the long-period terms, 1/(1 − 5cos²i) makes it O(1))."""
+    from rpoplan.dynamics import YAModel
+
+    a, e, i = (6378137.0 + 500e3) / 0.9, 0.1, math.radians(63.4)
+    n = math.sqrt(MU / a**3)
+    S = np.diag([1.0, 1.0, 1.0, 1.0 / n, 1.0 / n, 1.0 / n])
+    t = 1.25 * 2 * math.pi / n
+    ya = S @ YAModel(a, e, MU).stm(t, 0.0) @ np.linalg.inv(S)
+    d = [np.abs(S @ KoenigModel(a, e, i, MU, j2=f * J2_, osculating=True).stm(t, 0.0) @ np.linalg.inv(S) - ya).max()
+         for f in (1.0, 0.5)]
+    assert d[0] < 0.5  # measured 0.13 (in units of the orbit radius and n × radius)
+    assert 1.8 < d[0] / d[1] < 2.2

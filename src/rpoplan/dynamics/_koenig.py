@@ -32,8 +32,10 @@ secular flow at zero separation (:func:`koenig_roe_stm`)::
 The LVLH state is mapped to and from the ROE by the exact linearisation of the map from the deputy's elements
 to its relative state in the chief's rectilinear LVLH (the frame of Yamanaka–Ankersen; Keplerian, rotating with
 θ̇ĥ), taken by complex steps through nonsingular element-to-state formulas (:func:`roe_to_lvlh_matrix`):
-Φ(t₂, t₁) = T(t₂) Φ_ROE(t₂, t₁) T(t₁)⁻¹.  The chief's mean elements drift at the secular rates; the scenario's
-target elements are used as mean elements (no mean ↔ osculating map).  The target's anomaly, rate and radius
+Φ(t₂, t₁) = T(t₂) Φ_ROE(t₂, t₁) T(t₁)⁻¹.  The chief's mean elements drift at the secular rates.  A scenario's
+target elements are osculating (the truth model's initial state): with ``osculating=True`` (as a scenario builds
+the model) they map to mean elements by the first-order Brouwer–Lyddane map and the LVLH states are osculating
+ones, Φ = D(t₂)⁻¹ T(t₂) Φ_ROE T(t₁)⁻¹ D(t₁) (:mod:`rpoplan.dynamics._meanosc`).  The target's anomaly, rate and radius
 (sampling, event offsets in degrees) are those of its Keplerian orbit (Yamanaka–Ankersen's), an O(J2) timing
 difference for degree offsets.
 """

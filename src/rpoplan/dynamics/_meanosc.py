@@ -36,14 +36,15 @@ from ._gravity import J2, R_GRAVITY, j2_acceleration
 from ._kepler import eccentric_from_mean, true_from_eccentric, eccentric_from_true, mean_from_eccentric
 
 __all__ = ["mean_osculating", "mean_to_osculating", "osculating_to_mean", "elements_to_rv", "rv_to_elements",
-           "osculating_lvlh_map", "FD_STEP", "MeanChief", "stm_accel_rows"]
+           "osculating_lvlh_map", "FD_STEP", "MeanChief", "stm_accel_rows", "MODEL_LONG_PERIOD"]
 
 
 def _wrap(x):
     return (np.asarray(x) + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVITY) -> tuple:
+def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVITY,
+                    long_period: bool = True) -> tuple:
     """One application of the first-order Brouwer–Lyddane map (Schaub & Junkins, Appendix F).
 
     Parameters
@@ -54,6 +55,11 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
         +1: mean → osculating; −1: osculating → mean (the first-order inverse).
     j2, r_eq : float
         J2 and its reference radius, m (EGM96 by default).
+    long_period : bool
+        True (Brouwer's mean elements): the long-period terms (in sin 2ω, cos 2ω, with 1/(1 − 5cos²i)) too;
+        singular at the critical inclinations 63.43° and 116.57°.  False: the short-period terms only, regular at
+        every inclination; the long-period part, which changes at the rate ω̇ (months in LEO, frozen at the
+        critical inclination), then stays in the mean elements.
 
     Returns
     -------
@@ -78,7 +84,7 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
     s2w, c2w = math.sin(2 * om), math.cos(2 * om)
     S1 = 3 * math.sin(2 * om + 2 * f) + 3 * e * math.sin(2 * om + f) + e * math.sin(2 * om + 3 * f)
     C1 = 3 * math.cos(2 * om + 2 * f) + 3 * e * math.cos(2 * om + f) + e * math.cos(2 * om + 3 * f)
-    L1 = 1.0 - 11.0 * c2 - 40.0 * c2 * c2 / k5
+    L1 = (1.0 - 11.0 * c2 - 40.0 * c2 * c2 / k5) if long_period else 0.0
 
     a_p = a + a * g2 * ((3 * c2 - 1) * (ar**3 - eta**-3) + 3 * s2 * ar**3 * math.cos(2 * om + 2 * f))
     de1 = g2p / 8 * e * eta**2 * L1 * c2w
@@ -87,12 +93,12 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
         g2 * ((3 * c2 - 1) / eta**6 * (e * eta + e / (1 + eta) + poly)
               + 3 * s2 / eta**6 * (e + poly) * math.cos(2 * om + 2 * f))
         - g2p * s2 * (3 * math.cos(2 * om + f) + math.cos(2 * om + 3 * f)))
-    di = -e * de1 / (eta**2 * math.tan(i)) + g2p / 2 * c * math.sqrt(s2) * C1
-    node_lp = g2p / 8 * e * e * c * (11 + 80 * c2 / k5 + 200 * c2 * c2 / k5**2) * s2w
+    di = (-e * de1 / (eta**2 * math.tan(i)) if de1 else 0.0) + g2p / 2 * c * math.sqrt(s2) * C1
+    node_lp = g2p / 8 * e * e * c * (11 + 80 * c2 / k5 + 200 * c2 * c2 / k5**2) * s2w if long_period else 0.0
     dnode = -node_lp - g2p / 2 * c * (6 * eqc - S1)
     lam = (M + om + node + g2p / 8 * eta**3 * L1 * s2w
-           - g2p / 16 * (2 + e * e - 11 * (2 + 3 * e * e) * c2 - 40 * (2 + 5 * e * e) * c2 * c2 / k5
-                         - 400 * e * e * c2**3 / k5**2) * s2w
+           - (g2p / 16 * (2 + e * e - 11 * (2 + 3 * e * e) * c2 - 40 * (2 + 5 * e * e) * c2 * c2 / k5
+                          - 400 * e * e * c2**3 / k5**2) * s2w if long_period else 0.0)
            + g2p / 4 * (-6 * k5 * eqc + (3 - 5 * c2) * S1)
            - node_lp - g2p / 2 * c * (6 * eqc - S1))
     edM = g2p / 8 * e * eta**3 * L1 * s2w - g2p / 4 * eta**3 * (
@@ -113,14 +119,14 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
     return a_p, e_p, i_p, node_p, om_p, M_p
 
 
-def mean_to_osculating(elements, j2: float = J2, r_eq: float = R_GRAVITY) -> tuple:
+def mean_to_osculating(elements, j2: float = J2, r_eq: float = R_GRAVITY, long_period: bool = True) -> tuple:
     """Mean (a, e, i, Ω, ω, M) → osculating, first order in J2 (:func:`mean_osculating`, sign +1)."""
-    return mean_osculating(elements, +1.0, j2, r_eq)
+    return mean_osculating(elements, +1.0, j2, r_eq, long_period)
 
 
-def osculating_to_mean(elements, j2: float = J2, r_eq: float = R_GRAVITY) -> tuple:
+def osculating_to_mean(elements, j2: float = J2, r_eq: float = R_GRAVITY, long_period: bool = True) -> tuple:
     """Osculating (a, e, i, Ω, ω, M) → mean, the first-order inverse (:func:`mean_osculating`, sign −1)."""
-    return mean_osculating(elements, -1.0, j2, r_eq)
+    return mean_osculating(elements, -1.0, j2, r_eq, long_period)
 
 
 def elements_to_rv(elements, mu: float) -> np.ndarray:
@@ -190,7 +196,14 @@ def _from_lvlh(Xc, s, a_normal: float):
     return Xc + np.concatenate([rho, C.T @ s[3:] + np.cross(w, rho)])
 
 
-def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_GRAVITY) -> np.ndarray:
+#: The J2 relative models' mean elements omit the long-period terms (:func:`mean_osculating`): regular at every
+#: inclination (the bench's eccentric case is at the critical 63.4°), and over the days a plan spans those terms
+#: change by a fraction ω̇ Δt of their O(J2 e) size.
+MODEL_LONG_PERIOD = False
+
+
+def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_GRAVITY,
+                        long_period: bool = MODEL_LONG_PERIOD) -> np.ndarray:
     """D = ∂(mean relative state)/∂(osculating relative state) about a chief, (6, 6).
 
     The osculating relative state s (rectilinear LVLH of the chief's osculating orbit, the frame of the perturbed
@@ -209,14 +222,16 @@ def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_G
         m³/s².
     j2, r_eq : float
         J2 and its reference radius, m.
+    long_period : bool
+        Whether the mean elements include Brouwer's long-period terms (default :data:`MODEL_LONG_PERIOD`).
     """
     if j2 == 0.0:
         return np.eye(6)
     Xcm = elements_to_rv(chief_mean, mu)
-    Xco = elements_to_rv(mean_to_osculating(chief_mean, j2, r_eq), mu)
+    Xco = elements_to_rv(mean_to_osculating(chief_mean, j2, r_eq, long_period), mu)
     # The chief's mean as the deputy's map gives it (not the given mean): the O(J2²) round-trip error of the
     # first-order inverse then cancels in the difference instead of appearing as a relative offset.
-    Xcm = elements_to_rv(osculating_to_mean(rv_to_elements(Xco, mu), j2, r_eq), mu)
+    Xcm = elements_to_rv(osculating_to_mean(rv_to_elements(Xco, mu), j2, r_eq, long_period), mu)
     R, V = math.sqrt(Xco[:3] @ Xco[:3]), math.sqrt(Xco[3:] @ Xco[3:])
     hh = np.cross(Xco[:3], Xco[3:])
     a_normal = float(j2_acceleration(Xco[:3], mu, j2, r_eq) @ hh) / math.sqrt(hh @ hh)
@@ -228,14 +243,15 @@ def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_G
             s = np.zeros(6)
             s[k] = sgn * h
             Xd = _from_lvlh(Xco, s, a_normal)
-            Xdm = elements_to_rv(osculating_to_mean(rv_to_elements(Xd, mu), j2, r_eq), mu)
+            Xdm = elements_to_rv(osculating_to_mean(rv_to_elements(Xd, mu), j2, r_eq, long_period), mu)
             cols.append(_rel_lvlh(Xcm, Xdm))
         D[:, k] = (cols[0] - cols[1]) / (2.0 * h)
     return D
 
 
 class MeanChief:
-    """The chief's mean orbit under the secular J2 drift, from its osculating elements at a reference epoch, and
+    """The chief's mean orbit (short-period terms removed, :data:`MODEL_LONG_PERIOD`) under the secular J2 drift,
+    from its osculating elements at a reference epoch, and
     the memoised maps D(t) (:func:`osculating_lvlh_map`) between osculating and mean relative states at epochs.
 
     Parameters
@@ -257,7 +273,7 @@ class MeanChief:
     MEMO_LIMIT = 100_000
 
     def __init__(self, osculating, t_ref: float, mu: float, rates, j2: float = J2, r_eq: float = R_GRAVITY):
-        self.mean = osculating_to_mean(osculating, j2, r_eq)
+        self.mean = osculating_to_mean(osculating, j2, r_eq, MODEL_LONG_PERIOD)
         self.t_ref, self.mu, self.j2, self.r_eq = float(t_ref), float(mu), float(j2), float(r_eq)
         self.rates = rates(*self.mean[:3])
         self._memo: dict = {}

@@ -33,7 +33,12 @@ With S = sin i δΩ and g = (3/2) n J2 (a_e/r)² sin² i::
 so Φ_y(t, t₀) = M(u) [[1, 0], [gτ, 1]] M(u₀)⁻¹ — time-varying through u, exactly composable, and
 the CW rotation at J2 = 0 (k = n, g = 0).  The ODE it solves is
 η̈ = −k² η + 2kg sin u (k sin u η + cos u η̇)/(k − g cos² u) (:meth:`SSModel.accel_rows`).
-The paper's constants are mean-orbit quantities: r is the scenario's (osculating) radius here.
+The paper's constants are mean-orbit quantities.  With ``osculating=False`` (the paper's model) r, n and u₀
+are the given ones and the states are mean relative states; with ``osculating=True`` (as a scenario builds
+the model) the given circular orbit is the target's osculating one at t_ref, r, n, i and u₀ are those of its
+mean orbit (first-order Brouwer–Lyddane, :mod:`rpoplan.dynamics._meanosc`) and the states are osculating:
+Φ = D(t₂)⁻¹ Φ_SS D(t₁), D the linearised osculating → mean relative state map at each epoch.  The kinematics
+for sampling and offsets stay the given Keplerian ones.
 """
 
 from __future__ import annotations
