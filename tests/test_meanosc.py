@@ -220,3 +220,24 @@ def test_osculating_koenig_is_first_order_in_j2_at_the_critical_inclination():
          for f in (1.0, 0.5)]
     assert d[0] < 0.5  # measured 0.13 (in units of the orbit radius and n × radius)
     assert 1.8 < d[0] / d[1] < 2.2
+
+
+def test_koenig_needs_no_more_corrections_than_cw_on_the_numerical_example():
+    """verify --iterate in the scenario's J2 + drag truth (measured: CW 5, Koenig 5; Schweighart–Sedwick 7,
+    docs/perturbations.md)."""
+    import copy
+    import tomllib
+
+    from rpoplan.scenario import Scenario
+    from rpoplan.verify import iterate
+
+    from conftest import PROBLEMS
+
+    with (PROBLEMS / "perturbed-leo-numerical-example.toml").open("rb") as fh:
+        doc = tomllib.load(fh)
+    counts = {}
+    for dyn in ("cw", "koenig-j2"):
+        d = copy.deepcopy(doc)
+        d["target"]["dynamics"] = dyn
+        counts[dyn] = iterate(Scenario.from_dict(d)).iterations
+    assert counts["koenig-j2"] <= counts["cw"]
