@@ -50,7 +50,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ._gravity import J2, R_GRAVITY
 from ._kepler import mean_from_true
-from ._meanosc import MeanChief
+from ._meanosc import OSCULATING_ACCEL_STEP, MeanChief, stm_accel_rows
 from ._model import RelativeModel
 from ._ya import YAModel
 
@@ -365,13 +365,10 @@ class KoenigModel(RelativeModel):
     def accel_rows(self, t) -> np.ndarray:
         """∂Φ(t', t)/∂t' at t' = t, velocity rows: Richardson-extrapolated central differences (steps h, 2h,
         h = :attr:`ACCEL_STEP`/local_rate(t)); at J2 = 0 they equal Yamanaka–Ankersen's rows to 4e-11 of the rows'
-        size at e = 0.7 (truncation and rounding balanced)."""
-        t = np.asarray(t, dtype=float)
-        h = self.ACCEL_STEP / np.asarray(self.local_rate(t), dtype=float)
-        hh = h[..., None, None]
-        d1 = (self.stm(t + h, t) - self.stm(t - h, t)) / (2 * hh)
-        d2 = (self.stm(t + 2 * h, t) - self.stm(t - 2 * h, t)) / (4 * hh)
-        return ((4.0 * d1 - d2) / 3.0)[..., 3:6, :]
+        size at e = 0.7 (truncation and rounding balanced).  With ``osculating``: step
+        :data:`rpoplan.dynamics._meanosc.OSCULATING_ACCEL_STEP` (D(t)'s rounding)."""
+        step = self.ACCEL_STEP if self._chief is None else OSCULATING_ACCEL_STEP
+        return stm_accel_rows(self.stm, self.local_rate, t, step)
 
     # Kinematics of the target for sampling and offsets: its Keplerian orbit (module docstring).
     def rate(self, t):

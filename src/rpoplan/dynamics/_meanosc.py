@@ -33,14 +33,32 @@ import math
 import numpy as np
 
 from ._gravity import J2, R_GRAVITY, j2_acceleration
-from ._kepler import eccentric_from_mean, true_from_eccentric, eccentric_from_true, mean_from_eccentric
 
 __all__ = ["mean_osculating", "mean_to_osculating", "osculating_to_mean", "elements_to_rv", "rv_to_elements",
-           "osculating_lvlh_map", "FD_STEP", "MeanChief", "stm_accel_rows", "MODEL_LONG_PERIOD"]
+           "osculating_lvlh_map", "FD_STEP", "MeanChief", "stm_accel_rows", "MODEL_LONG_PERIOD",
+           "OSCULATING_ACCEL_STEP"]
 
 
 def _wrap(x):
     return (np.asarray(x) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _eccentric_from_mean(M, e):
+    """Kepler's equation E − e sin E = M by Newton's method, elementwise for arrays of M and e (e < 1)."""
+    M, e = np.broadcast_arrays(np.asarray(M, float), np.asarray(e, float))
+    Mw = _wrap(M)
+    E = np.where(e < 0.8, Mw, math.pi * np.sign(Mw))
+    for _ in range(50):
+        d = (E - e * np.sin(E) - Mw) / (1.0 - e * np.cos(E))
+        E = E - d
+        if np.all(np.abs(d) < 1e-15):
+            break
+    return E + (M - Mw)
+
+
+def _true_from_mean(M, e):
+    E = _eccentric_from_mean(M, e)
+    return E + 2.0 * np.arctan2(e * np.sin(E), 1.0 + np.sqrt((1.0 - e) * (1.0 + e)) - e * np.cos(E))
 
 
 def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVITY,
@@ -49,7 +67,7 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
 
     Parameters
     ----------
-    elements : tuple of float
+    elements : tuple of float or of arrays (broadcast)
         (a [m], e, i, Ω, ω, M) [rad]: mean elements for ``sign`` = +1, osculating for −1.
     sign : float
         +1: mean → osculating; −1: osculating → mean (the first-order inverse).
@@ -66,34 +84,33 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
     tuple of float
         (a', e', i', Ω', ω', M').
     """
-    a, e, i, node, om, M = (float(v) for v in elements)
     if j2 == 0.0:
-        return a, e, i, node, om, M
+        return tuple(elements)
+    a, e, i, node, om, M = (np.asarray(v, dtype=float) for v in elements)
     g2 = sign * 0.5 * j2 * (r_eq / a) ** 2
-    eta = math.sqrt((1.0 - e) * (1.0 + e))
+    eta = np.sqrt((1.0 - e) * (1.0 + e))
     g2p = g2 / eta**4
-    E = float(eccentric_from_mean(M, e))
-    f = float(true_from_eccentric(E, e))
-    ar = (1.0 + e * math.cos(f)) / eta**2
-    c = math.cos(i)
+    f = _true_from_mean(M, e)
+    ar = (1.0 + e * np.cos(f)) / eta**2
+    c = np.cos(i)
     c2 = c * c
     s2 = 1.0 - c2
     k5 = 1.0 - 5.0 * c2  # vanishes at the critical inclination: the long-period terms are singular there
-    eqc = float(_wrap(f - M)) + e * math.sin(f)  # f − M + e sin f, with f − M the (small) equation of centre
-    cf = math.cos(f)
-    s2w, c2w = math.sin(2 * om), math.cos(2 * om)
-    S1 = 3 * math.sin(2 * om + 2 * f) + 3 * e * math.sin(2 * om + f) + e * math.sin(2 * om + 3 * f)
-    C1 = 3 * math.cos(2 * om + 2 * f) + 3 * e * math.cos(2 * om + f) + e * math.cos(2 * om + 3 * f)
+    eqc = _wrap(f - M) + e * np.sin(f)  # f − M + e sin f, with f − M the (small) equation of centre
+    cf = np.cos(f)
+    s2w, c2w = np.sin(2 * om), np.cos(2 * om)
+    S1 = 3 * np.sin(2 * om + 2 * f) + 3 * e * np.sin(2 * om + f) + e * np.sin(2 * om + 3 * f)
+    C1 = 3 * np.cos(2 * om + 2 * f) + 3 * e * np.cos(2 * om + f) + e * np.cos(2 * om + 3 * f)
     L1 = (1.0 - 11.0 * c2 - 40.0 * c2 * c2 / k5) if long_period else 0.0
 
-    a_p = a + a * g2 * ((3 * c2 - 1) * (ar**3 - eta**-3) + 3 * s2 * ar**3 * math.cos(2 * om + 2 * f))
+    a_p = a + a * g2 * ((3 * c2 - 1) * (ar**3 - eta**-3) + 3 * s2 * ar**3 * np.cos(2 * om + 2 * f))
     de1 = g2p / 8 * e * eta**2 * L1 * c2w
     poly = 3 * cf + 3 * e * cf**2 + e * e * cf**3
     de = de1 + eta**2 / 2 * (
         g2 * ((3 * c2 - 1) / eta**6 * (e * eta + e / (1 + eta) + poly)
-              + 3 * s2 / eta**6 * (e + poly) * math.cos(2 * om + 2 * f))
-        - g2p * s2 * (3 * math.cos(2 * om + f) + math.cos(2 * om + 3 * f)))
-    di = (-e * de1 / (eta**2 * math.tan(i)) if de1 else 0.0) + g2p / 2 * c * math.sqrt(s2) * C1
+              + 3 * s2 / eta**6 * (e + poly) * np.cos(2 * om + 2 * f))
+        - g2p * s2 * (3 * np.cos(2 * om + f) + np.cos(2 * om + 3 * f)))
+    di = (-e * de1 / (eta**2 * np.tan(i)) if long_period else 0.0) + g2p / 2 * c * np.sqrt(s2) * C1
     node_lp = g2p / 8 * e * e * c * (11 + 80 * c2 / k5 + 200 * c2 * c2 / k5**2) * s2w if long_period else 0.0
     dnode = -node_lp - g2p / 2 * c * (6 * eqc - S1)
     lam = (M + om + node + g2p / 8 * eta**3 * L1 * s2w
@@ -102,20 +119,20 @@ def mean_osculating(elements, sign: float, j2: float = J2, r_eq: float = R_GRAVI
            + g2p / 4 * (-6 * k5 * eqc + (3 - 5 * c2) * S1)
            - node_lp - g2p / 2 * c * (6 * eqc - S1))
     edM = g2p / 8 * e * eta**3 * L1 * s2w - g2p / 4 * eta**3 * (
-        2 * (3 * c2 - 1) * ((ar * eta) ** 2 + ar + 1) * math.sin(f)
-        + 3 * s2 * ((-(ar * eta) ** 2 - ar + 1) * math.sin(2 * om + f)
-                    + ((ar * eta) ** 2 + ar + 1.0 / 3.0) * math.sin(2 * om + 3 * f)))
+        2 * (3 * c2 - 1) * ((ar * eta) ** 2 + ar + 1) * np.sin(f)
+        + 3 * s2 * ((-(ar * eta) ** 2 - ar + 1) * np.sin(2 * om + f)
+                    + ((ar * eta) ** 2 + ar + 1.0 / 3.0) * np.sin(2 * om + 3 * f)))
     # Lyddane's recombination: regular as e → 0 and i → 0.
-    d1 = (e + de) * math.sin(M) + edM * math.cos(M)
-    d2 = (e + de) * math.cos(M) - edM * math.sin(M)
-    M_p = math.atan2(d1, d2)
-    e_p = math.hypot(d1, d2)
-    sh, ch = math.sin(i / 2), math.cos(i / 2)
-    d3 = (sh + ch * di / 2) * math.sin(node) + sh * dnode * math.cos(node)
-    d4 = (sh + ch * di / 2) * math.cos(node) - sh * dnode * math.sin(node)
-    node_p = math.atan2(d3, d4)
-    i_p = 2.0 * math.asin(min(1.0, math.hypot(d3, d4)))
-    om_p = float(_wrap(lam - M_p - node_p))
+    d1 = (e + de) * np.sin(M) + edM * np.cos(M)
+    d2 = (e + de) * np.cos(M) - edM * np.sin(M)
+    M_p = np.arctan2(d1, d2)
+    e_p = np.hypot(d1, d2)
+    sh, ch = np.sin(i / 2), np.cos(i / 2)
+    d3 = (sh + ch * di / 2) * np.sin(node) + sh * dnode * np.cos(node)
+    d4 = (sh + ch * di / 2) * np.cos(node) - sh * dnode * np.sin(node)
+    node_p = np.arctan2(d3, d4)
+    i_p = 2.0 * np.arcsin(np.minimum(1.0, np.hypot(d3, d4)))
+    om_p = _wrap(lam - M_p - node_p)
     return a_p, e_p, i_p, node_p, om_p, M_p
 
 
@@ -130,39 +147,41 @@ def osculating_to_mean(elements, j2: float = J2, r_eq: float = R_GRAVITY, long_p
 
 
 def elements_to_rv(elements, mu: float) -> np.ndarray:
-    """Inertial [r, v] (6,) of Keplerian (a, e, i, Ω, ω, M), equatorial frame of the elements."""
-    a, e, i, node, om, M = (float(v) for v in elements)
-    E = float(eccentric_from_mean(M, e))
+    """Inertial [r, v], shape ``broadcast + (6,)``, of Keplerian (a, e, i, Ω, ω, M) in the elements' equatorial
+    frame."""
+    a, e, i, node, om, M = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in elements))
     p = a * (1.0 - e * e)
-    f = float(true_from_eccentric(E, e))
-    r = p / (1.0 + e * math.cos(f))
-    vr, vt = math.sqrt(mu / p) * e * math.sin(f), math.sqrt(mu / p) * (1.0 + e * math.cos(f))
+    f = _true_from_mean(M, e)
+    r = p / (1.0 + e * np.cos(f))
+    vr, vt = np.sqrt(mu / p) * e * np.sin(f), np.sqrt(mu / p) * (1.0 + e * np.cos(f))
     u = om + f
-    cO, sO, ci, si, cu, su = math.cos(node), math.sin(node), math.cos(i), math.sin(i), math.cos(u), math.sin(u)
-    rh = np.array([cO * cu - sO * su * ci, sO * cu + cO * su * ci, su * si])
-    th = np.array([-cO * su - sO * cu * ci, -sO * su + cO * cu * ci, cu * si])
-    return np.concatenate([r * rh, vr * rh + vt * th])
+    cO, sO, ci, si, cu, su = np.cos(node), np.sin(node), np.cos(i), np.sin(i), np.cos(u), np.sin(u)
+    rh = np.stack([cO * cu - sO * su * ci, sO * cu + cO * su * ci, su * si], axis=-1)
+    th = np.stack([-cO * su - sO * cu * ci, -sO * su + cO * cu * ci, cu * si], axis=-1)
+    return np.concatenate([r[..., None] * rh, vr[..., None] * rh + vt[..., None] * th], axis=-1)
 
 
 def rv_to_elements(X, mu: float) -> tuple:
-    """Keplerian (a, e, i, Ω, ω, M) of an inertial [r, v] (elliptic; ω and M from the eccentricity vector,
+    """Keplerian (a, e, i, Ω, ω, M) of inertial [r, v] (..., 6) (elliptic; ω and M from the eccentricity vector,
     the node from the angular momentum, so that ω + M and Ω + ω + M stay defined as e → 0 and i → 0)."""
-    r, v = np.asarray(X[:3], float), np.asarray(X[3:6], float)
-    R = math.sqrt(r @ r)
+    X = np.asarray(X, dtype=float)
+    r, v = X[..., :3], X[..., 3:6]
+    R = np.sqrt(np.sum(r * r, -1))
     h = np.cross(r, v)
-    hn = math.sqrt(h @ h)
-    evec = np.cross(v, h) / mu - r / R
-    e = math.sqrt(evec @ evec)
-    a = 1.0 / (2.0 / R - (v @ v) / mu)
-    i = math.acos(max(-1.0, min(1.0, h[2] / hn)))
-    node = math.atan2(h[0], -h[1])
-    nvec = np.array([math.cos(node), math.sin(node), 0.0])
-    w = np.cross(h / hn, nvec)  # 90° ahead of the node in the orbit plane
-    u = math.atan2(r @ w, r @ nvec)
-    om = math.atan2(evec @ w, evec @ nvec) if e > 0.0 else 0.0
+    hn = np.sqrt(np.sum(h * h, -1))
+    evec = np.cross(v, h) / mu - r / R[..., None]
+    e = np.sqrt(np.sum(evec * evec, -1))
+    a = 1.0 / (2.0 / R - np.sum(v * v, -1) / mu)
+    i = np.arccos(np.clip(h[..., 2] / hn, -1.0, 1.0))
+    node = np.arctan2(h[..., 0], -h[..., 1])
+    nvec = np.stack([np.cos(node), np.sin(node), np.zeros_like(node)], axis=-1)
+    w = np.cross(h / hn[..., None], nvec)  # 90° ahead of the node in the orbit plane
+    u = np.arctan2(np.sum(r * w, -1), np.sum(r * nvec, -1))
+    om = np.where(e > 0.0, np.arctan2(np.sum(evec * w, -1), np.sum(evec * nvec, -1)), 0.0)
     f = u - om
-    M = float(mean_from_eccentric(eccentric_from_true(f, e), e))
-    return a, e, i, node, om, float(_wrap(M))
+    E = 2.0 * np.arctan2(np.sqrt(1.0 - e) * np.sin(f / 2), np.sqrt(1.0 + e) * np.cos(f / 2))
+    M = _wrap(E - e * np.sin(E))
+    return a, e, i, node, om, M
 
 
 #: Relative step of the central differences of :func:`osculating_lvlh_map`, in units of the chief's radius
@@ -170,30 +189,33 @@ def rv_to_elements(X, mu: float) -> tuple:
 FD_STEP = 1e-6
 
 
-def _lvlh_axes(X, a_normal: float = 0.0):
-    """LVLH axes (rows x, y, z) of a chief state and the frame's angular velocity (h/r²) ĥ + (r a_h/h) r̂, a_h the
-    chief's acceleration out of its orbit plane (0 for a Keplerian orbit)."""
-    r, v = X[:3], X[3:]
-    R = math.sqrt(r @ r)
+def _lvlh_axes(X, a_normal=0.0):
+    """LVLH axes (..., 3, 3) (rows x, y, z) of chief states (..., 6) and the frame's angular velocity
+    (h/r²) ĥ + (r a_h/h) r̂, a_h the chief's acceleration out of its orbit plane (0 for a Keplerian orbit)."""
+    r, v = X[..., :3], X[..., 3:]
+    R = np.sqrt(np.sum(r * r, -1))[..., None]
     h = np.cross(r, v)
-    hn = math.sqrt(h @ h)
+    hn = np.sqrt(np.sum(h * h, -1))[..., None]
     rh, hh = r / R, h / hn
     xh = np.cross(hh, rh)
-    C = np.array([xh, -hh, -rh])  # rows: LVLH axes x (downrange), y = −normal, z = −radial
-    return C, (hn / R**2) * hh + (R * a_normal / hn) * rh
+    C = np.stack([xh, -hh, -rh], axis=-2)  # rows: LVLH axes x (downrange), y = −normal, z = −radial
+    return C, (hn / R**2) * hh + (R * np.asarray(a_normal)[..., None] / hn) * rh
 
 
 def _rel_lvlh(Xc, Xd):
-    """The deputy's rectilinear LVLH state about a Keplerian chief (the mean orbit's frame)."""
+    """The deputy's rectilinear LVLH state about a Keplerian chief (the mean orbit's frame), (..., 6)."""
     C, w = _lvlh_axes(Xc)
-    rho, rhod = Xd[:3] - Xc[:3], Xd[3:] - Xc[3:]
-    return np.concatenate([C @ rho, C @ (rhod - np.cross(w, rho))])
+    rho, rhod = Xd[..., :3] - Xc[..., :3], Xd[..., 3:] - Xc[..., 3:]
+    w = np.broadcast_to(w, rho.shape)
+    return np.concatenate([np.einsum("...ij,...j->...i", C, rho),
+                           np.einsum("...ij,...j->...i", C, rhod - np.cross(w, rho))], axis=-1)
 
 
-def _from_lvlh(Xc, s, a_normal: float):
+def _from_lvlh(Xc, s, a_normal):
     C, w = _lvlh_axes(Xc, a_normal)
-    rho = C.T @ s[:3]
-    return Xc + np.concatenate([rho, C.T @ s[3:] + np.cross(w, rho)])
+    rho = np.einsum("...ji,...j->...i", C, s[..., :3])
+    w = np.broadcast_to(w, rho.shape)
+    return Xc + np.concatenate([rho, np.einsum("...ji,...j->...i", C, s[..., 3:]) + np.cross(w, rho)], axis=-1)
 
 
 #: The J2 relative models' mean elements omit the long-period terms (:func:`mean_osculating`): regular at every
@@ -204,7 +226,7 @@ MODEL_LONG_PERIOD = False
 
 def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_GRAVITY,
                         long_period: bool = MODEL_LONG_PERIOD) -> np.ndarray:
-    """D = ∂(mean relative state)/∂(osculating relative state) about a chief, (6, 6).
+    """D = ∂(mean relative state)/∂(osculating relative state) about a chief, (..., 6, 6).
 
     The osculating relative state s (rectilinear LVLH of the chief's osculating orbit, the frame of the perturbed
     truth model: it rotates with (h/r²) ĥ + (r a_h/h) r̂, a_h the normal component of the chief's J2
@@ -216,8 +238,8 @@ def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_G
 
     Parameters
     ----------
-    chief_mean : tuple of float
-        The chief's mean (a, e, i, Ω, ω, M) at the epoch.
+    chief_mean : tuple of float or of arrays
+        The chief's mean (a, e, i, Ω, ω, M) at the epoch(s) (broadcast); D has shape ``broadcast + (6, 6)``.
     mu : float
         m³/s².
     j2, r_eq : float
@@ -226,27 +248,24 @@ def osculating_lvlh_map(chief_mean, mu: float, j2: float = J2, r_eq: float = R_G
         Whether the mean elements include Brouwer's long-period terms (default :data:`MODEL_LONG_PERIOD`).
     """
     if j2 == 0.0:
-        return np.eye(6)
-    Xcm = elements_to_rv(chief_mean, mu)
-    Xco = elements_to_rv(mean_to_osculating(chief_mean, j2, r_eq, long_period), mu)
+        return np.broadcast_to(np.eye(6), np.broadcast(*(np.asarray(v) for v in chief_mean)).shape + (6, 6)).copy()
+    Xco = elements_to_rv(mean_to_osculating(chief_mean, j2, r_eq, long_period), mu)  # (..., 6)
     # The chief's mean as the deputy's map gives it (not the given mean): the O(J2²) round-trip error of the
     # first-order inverse then cancels in the difference instead of appearing as a relative offset.
     Xcm = elements_to_rv(osculating_to_mean(rv_to_elements(Xco, mu), j2, r_eq, long_period), mu)
-    R, V = math.sqrt(Xco[:3] @ Xco[:3]), math.sqrt(Xco[3:] @ Xco[3:])
-    hh = np.cross(Xco[:3], Xco[3:])
-    a_normal = float(j2_acceleration(Xco[:3], mu, j2, r_eq) @ hh) / math.sqrt(hh @ hh)
-    D = np.empty((6, 6))
-    for k in range(6):
-        h = FD_STEP * (R if k < 3 else V)
-        cols = []
-        for sgn in (1.0, -1.0):
-            s = np.zeros(6)
-            s[k] = sgn * h
-            Xd = _from_lvlh(Xco, s, a_normal)
-            Xdm = elements_to_rv(osculating_to_mean(rv_to_elements(Xd, mu), j2, r_eq, long_period), mu)
-            cols.append(_rel_lvlh(Xcm, Xdm))
-        D[:, k] = (cols[0] - cols[1]) / (2.0 * h)
-    return D
+    r, v = Xco[..., :3], Xco[..., 3:]
+    R, V = np.sqrt(np.sum(r * r, -1)), np.sqrt(np.sum(v * v, -1))
+    hh = np.cross(r, v)
+    a_normal = np.sum(j2_acceleration(r, mu, j2, r_eq) * hh, -1) / np.sqrt(np.sum(hh * hh, -1))
+    # The 12 steps (± each of the six components) along a new axis before the last.
+    steps = FD_STEP * np.concatenate([np.eye(6), -np.eye(6)])  # (12, 6)
+    scale = np.concatenate([np.repeat(R[..., None], 3, -1), np.repeat(V[..., None], 3, -1)], -1)  # (..., 6)
+    S = steps * scale[..., None, :]  # (..., 12, 6)
+    Xd = _from_lvlh(Xco[..., None, :], S, a_normal[..., None])
+    Xdm = elements_to_rv(osculating_to_mean(rv_to_elements(Xd, mu), j2, r_eq, long_period), mu)
+    rel = _rel_lvlh(Xcm[..., None, :], Xdm)  # (..., 12, 6)
+    D = (rel[..., :6, :] - rel[..., 6:, :]) / (2.0 * FD_STEP * scale[..., :, None])  # (..., step k, component)
+    return np.swapaxes(D, -1, -2)
 
 
 class MeanChief:
@@ -278,10 +297,10 @@ class MeanChief:
         self.rates = rates(*self.mean[:3])
         self._memo: dict = {}
 
-    def elements(self, t: float) -> tuple:
-        """The chief's mean (a, e, i, Ω, ω, M) at epoch t."""
+    def elements(self, t) -> tuple:
+        """The chief's mean (a, e, i, Ω, ω, M) at epoch(s) t."""
         a, e, i, node, om, M = self.mean
-        dt = float(t) - self.t_ref
+        dt = np.asarray(t, dtype=float) - self.t_ref
         r = self.rates
         return a, e, i, node + r["node"] * dt, om + r["om"] * dt, M + (r["lam"] - r["om"]) * dt
 
@@ -294,12 +313,19 @@ class MeanChief:
         if len(memo) + len(missing) > self.MEMO_LIMIT:
             memo.clear()
             missing = list(dict.fromkeys(flat))
-        for t in missing:
-            D = osculating_lvlh_map(self.elements(t), self.mu, self.j2, self.r_eq)
-            memo[t] = (D, np.linalg.inv(D))
+        if missing:
+            D = osculating_lvlh_map(self.elements(np.array(missing)), self.mu, self.j2, self.r_eq)
+            for t, d, di in zip(missing, D, np.linalg.inv(D)):
+                memo[t] = (d, di)
         D = np.array([memo[t][0] for t in flat]).reshape(u.shape + (6, 6))
         Di = np.array([memo[t][1] for t in flat]).reshape(u.shape + (6, 6))
         return D, Di
+
+
+#: Step of :func:`stm_accel_rows` for the models with the osculating map, in units of 1/local_rate: D(t) carries
+#: the central differences' rounding (~1e-10 relative), which a time step h amplifies by 1/(n h); at 1e-2 that
+#: and the O((n h)⁴) truncation of the Richardson extrapolation are both ~1e-8.
+OSCULATING_ACCEL_STEP = 1e-2
 
 
 def stm_accel_rows(stm, local_rate, t, step: float) -> np.ndarray:

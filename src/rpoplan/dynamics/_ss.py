@@ -53,7 +53,7 @@ from ._cw import check_mean_motion
 from ._gravity import J2, R_GRAVITY
 from ._kepler import true_from_mean
 from ._koenig import secular_rates
-from ._meanosc import MeanChief, stm_accel_rows
+from ._meanosc import OSCULATING_ACCEL_STEP, MeanChief, stm_accel_rows
 from ._model import RelativeModel
 
 __all__ = ["SSModel", "ss_constants", "ss_inplane"]
@@ -262,12 +262,9 @@ class SSModel(RelativeModel):
         out[..., 4, 1], out[..., 4, 4] = Y[..., 1, 0], Y[..., 1, 1]
         return out
 
-    #: Step of the central differences of :meth:`accel_rows` with ``osculating``, in units of 1/local_rate(t).
-    ACCEL_STEP = 3e-4
-
     def accel_rows(self, t) -> np.ndarray:
         if self._chief is not None:  # D(t) varies with t: the rows of d/dt′ Φ(t′, t) at t′ = t
-            return stm_accel_rows(self.stm, self.local_rate, t, self.ACCEL_STEP)
+            return stm_accel_rows(self.stm, self.local_rate, t, OSCULATING_ACCEL_STEP)
         n, c, k, g = self._n, self._c, self._k, self._g
         u = self._u(t)
         su, cu = np.sin(u), np.cos(u)
