@@ -223,7 +223,7 @@ def test_osculating_koenig_is_first_order_in_j2_at_the_critical_inclination():
 
 
 def test_koenig_needs_no_more_corrections_than_cw_on_the_numerical_example():
-    """verify --iterate in the scenario's J2 + drag truth (measured: CW 5, Koenig 5; Schweighart–Sedwick 7,
+    """verify --iterate in the scenario's J2 + drag truth (measured: CW 5, Koenig 5, Schweighart–Sedwick 5;
     docs/perturbations.md)."""
     import copy
     import tomllib
