@@ -241,7 +241,6 @@ def lawden_check(
         and at the allowed burn times, the norms at the active burns, both
         tolerances and ``ok`` (all three Lawden conditions hold).
     """
-    sc = system.scenario
     if basis is None:
         basis = lawden_basis(system, window, samples)
     if prep is None:

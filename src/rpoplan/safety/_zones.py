@@ -118,7 +118,6 @@ def check_zone(model, arcs, zone, *, label: str | None = None, tol: float = PATH
     -------
     KeepOutCheck
     """
-    A = zone.matrix
     T0, T1, G0, G1, Ms, t_seen, g_seen, fns = [], [], [], [], [], [], [], []
     for ta, tb, states in arcs:
         t = coast_samples(model, ta, tb) if tb > ta else np.array([ta])

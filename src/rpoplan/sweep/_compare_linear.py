@@ -209,7 +209,6 @@ def compare_results(lc, res, alpha: float = ALPHA) -> LinearComparison:
     mom = res.output_moments
     n = mom.count
     K = len(lc.burn_names)
-    nc = len(lc.constraint_labels)
     labels = res.output_labels
     # LinCov's mean and covariance of the same outputs.
     mu = np.concatenate([lc.dv_mean.reshape(-1), lc.constraint_mean, lc.arrival_mean])

@@ -133,12 +133,54 @@ class ExactSpec:
     keep_comps: bool = False
 
 
-def _failure_reason(compsT: np.ndarray, mags: np.ndarray, i: int, labels) -> str:
+def _failure_reason(compsT: np.ndarray, mags: np.ndarray, i: int, labels, what: str = "Δv") -> str:
     bad = np.nonzero(~np.isfinite(compsT[:, i]))[0]
     if bad.size:
         j = int(bad[0])
-        return f"non-finite Δv component {labels[j]} ({float(compsT[j, i])!r})"
+        return f"non-finite {what} component {labels[j]} ({float(compsT[j, i])!r})"
     return f"non-finite Δv magnitude ({float(mags[-1, i])!r}: overflow in the norm)"
+
+
+class _Chunk:
+    """The bookkeeping of one chunk, block by block, shared by the exact and the guided sweep: failures
+    (non-finite samples), each block's moments, the kept values, the histogram sketch and the kept components."""
+
+    def __init__(self, spec, lo: int, hi: int, ncol: int, what: str = "Δv"):
+        self.spec, self.what = spec, what
+        self.res = ChunkResult(lo, hi)
+        self.vals, self.comps = [], []
+        self.hist = _HistBuffer(spec.sketch, ncol) if spec.sketch is not None else None
+
+    def add(self, k: int, compsT: np.ndarray, mags: np.ndarray, dev: np.ndarray):
+        """Record block ``k``; returns the mask of its finite samples, or None when all are."""
+        res, spec = self.res, self.spec
+        ok = np.isfinite(mags).all(axis=0)
+        all_ok = bool(ok.all())
+        good = mags if all_ok else mags[:, ok]
+        if not all_ok:
+            bad = np.nonzero(~ok)[0]
+            res.n_failed += int(bad.size)
+            for i in bad[: max(MAX_FAILURES - len(res.failures), 0)]:
+                reason = _failure_reason(compsT, mags, int(i), spec.col_labels, self.what)
+                res.failures.append((k * BLOCK + int(i), reason, "non-finite"))
+        res.blocks.append((k, block_moments(good, dev=dev[:, : good.shape[1]])))
+        if spec.keep_values:
+            self.vals.append(mags.copy() if all_ok else np.where(ok, mags, np.nan))
+        if self.hist is not None:
+            self.hist.add(good)
+        if spec.keep_comps:
+            self.comps.append(compsT.T.copy())
+        return None if all_ok else ok
+
+    def finish(self) -> ChunkResult:
+        res, spec = self.res, self.spec
+        if spec.keep_values:
+            res.values = np.concatenate(self.vals, axis=1)
+        if self.hist is not None:
+            res.counts = self.hist.finish()
+        if spec.keep_comps:
+            res.comps = np.concatenate(self.comps, axis=0)
+        return res
 
 
 class _Workspace:
@@ -189,38 +231,15 @@ def _workspace(m: int, ncol: int) -> _Workspace:
 
 def run_exact_chunk(spec: ExactSpec, lo: int, hi: int) -> ChunkResult:
     """Solve samples ``lo … hi−1`` (``lo`` a multiple of BLOCK, ``hi`` one or the sweep's end)."""
-    res = ChunkResult(lo, hi)
-    vals, comps = [], []
     ncol = spec.n_burns + 1
     ws = _workspace(spec.K.shape[0], ncol)
-    hist = _HistBuffer(spec.sketch, ncol) if spec.sketch is not None else None
+    chunk = _Chunk(spec, lo, hi, ncol)
     # A dispersion of 1e300 can overflow: such samples are reported as failed, not warned about.
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(lo // BLOCK, (hi - 1) // BLOCK + 1):
             compsT, mags = exact_block(spec, k, ws)
-            ok = np.isfinite(mags).all(axis=0)
-            all_ok = bool(ok.all())
-            good = mags if all_ok else mags[:, ok]
-            if not all_ok:
-                bad = np.nonzero(~ok)[0]
-                res.n_failed += int(bad.size)
-                for i in bad[: max(MAX_FAILURES - len(res.failures), 0)]:
-                    reason = _failure_reason(compsT, mags, int(i), spec.col_labels)
-                    res.failures.append((k * BLOCK + int(i), reason, "non-finite"))
-            res.blocks.append((k, block_moments(good, dev=ws.dev[:, : good.shape[1]])))
-            if spec.keep_values:
-                vals.append(mags.copy() if all_ok else np.where(ok, mags, np.nan))
-            if hist is not None:
-                hist.add(good)
-            if spec.keep_comps:
-                comps.append(compsT.T.copy())
-    if spec.keep_values:
-        res.values = np.concatenate(vals, axis=1)
-    if hist is not None:
-        res.counts = hist.finish()
-    if spec.keep_comps:
-        res.comps = np.concatenate(comps, axis=0)
-    return res
+            chunk.add(k, compsT, mags, ws.dev)
+    return chunk.finish()
 
 
 class _HistBuffer:

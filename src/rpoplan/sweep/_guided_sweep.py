@@ -40,8 +40,8 @@ import numpy as np
 
 from ..scenario._dispersion import BLOCK, block_normals, error_normals
 from ..scenario._error_models import execute_gates
-from ._exact_sweep import MAX_FAILURES, ChunkResult, _HistBuffer, magnitudes
-from ._stats import CoMoments, block_moments
+from ._exact_sweep import ChunkResult, _Chunk, magnitudes
+from ._stats import CoMoments
 
 __all__ = ["GuidedSpec", "guided_block", "guided_spec", "run_guided_chunk"]
 
@@ -268,47 +268,17 @@ def _workspace(spec: GuidedSpec) -> _Workspace:
     return ws
 
 
-def _failure_reason(comps: np.ndarray, mags: np.ndarray, i: int, labels) -> str:
-    bad = np.nonzero(~np.isfinite(comps[:, i]))[0]
-    if bad.size:
-        j = int(bad[0])
-        return f"non-finite executed Δv component {labels[j]} ({float(comps[j, i])!r})"
-    return f"non-finite Δv magnitude ({float(mags[-1, i])!r}: overflow in the norm)"
-
-
 def run_guided_chunk(spec: GuidedSpec, lo: int, hi: int) -> ChunkResult:
     """Fly samples ``lo … hi−1`` (``lo`` a multiple of BLOCK, ``hi`` one or the sweep's end)."""
-    res = ChunkResult(lo, hi)
-    vals, comps_l, mom = [], [], []
-    K = spec.n_burns
     ws = _workspace(spec)
-    hist = _HistBuffer(spec.sketch, K + 1) if spec.sketch is not None else None
+    chunk = _Chunk(spec, lo, hi, spec.n_burns + 1, what="executed Δv")
+    mom = []
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(lo // BLOCK, (hi - 1) // BLOCK + 1):
             comps, mags, out = guided_block(spec, k, ws)
-            ok = np.isfinite(mags).all(axis=0)
-            all_ok = bool(ok.all())
-            good = mags if all_ok else mags[:, ok]
-            if not all_ok:
-                bad = np.nonzero(~ok)[0]
-                res.n_failed += int(bad.size)
-                for i in bad[: max(MAX_FAILURES - len(res.failures), 0)]:
-                    res.failures.append((k * BLOCK + int(i), _failure_reason(comps, mags, int(i), spec.col_labels),
-                                         "non-finite"))
-            res.blocks.append((k, block_moments(good, dev=ws.dev[:, : good.shape[1]])))
+            ok = chunk.add(k, comps, mags, ws.dev)
             if spec.moments:
-                mom.append((k, CoMoments.of(out if all_ok else out[:, ok])))
-            if spec.keep_values:
-                vals.append(mags.copy() if all_ok else np.where(ok, mags, np.nan))
-            if hist is not None:
-                hist.add(good)
-            if spec.keep_comps:
-                comps_l.append(comps.T.copy())
-    if spec.keep_values:
-        res.values = np.concatenate(vals, axis=1)
-    if hist is not None:
-        res.counts = hist.finish()
-    if spec.keep_comps:
-        res.comps = np.concatenate(comps_l, axis=0)
+                mom.append((k, CoMoments.of(out if ok is None else out[:, ok])))
+    res = chunk.finish()
     res.comoments = mom
     return res

@@ -372,7 +372,6 @@ def glideslope_monte_carlo(scenario, law: str = "rpop", samples: int | None = No
     C = cw_stm(w, dt)[np.ix_(idx4, idx4)]
     opt = OptimalLaw.for_offset(th, w, off[1]) if law == "optimal" else None
     end_tol = 1e-9 * max(T, 1.0)
-    h_sub = np.full(m, dt / substeps)
     nsub = np.full(m, substeps)
     nsub[1] = 2 * substeps  # the h/2 nominal
     bar = make_progress(progress, n_calls, f"glideslope {law} Monte Carlo", unit="call")

@@ -11,7 +11,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ..exact import solve_exact
 from ..plans import BurnResult, Plan
-from ..scenario import ACCEL_KEYS, ANGLE_KEYS, STATE_KEYS, Scenario, constraint_unit, load_scenario, wrap_angle
+from ..scenario import ACCEL_KEYS, ANGLE_KEYS, Scenario, constraint_unit, load_scenario, wrap_angle
 from .._units import LENGTH_UNITS
 from ..dynamics import propagate
 from ._frames import inertial_to_lvc, relative_acceleration
