@@ -138,10 +138,10 @@ def test_many_firing_burns_go_through_propagate_unmemoised():
     sy = assemble(sc)
     vecs = sy.dv_vectors(np.random.default_rng(2).normal(size=sy.shape[1]) * 1e-3)
     assert (np.any(vecs != 0, axis=1)).sum() > _propagate.MEMO_BURNS
-    _propagate._EPOCHS.clear()  # the memo is shared by value with earlier tests of the same scenario
+    _propagate._epochs_of.cache_clear()  # the memo is shared by value with earlier tests of the same scenario
     got = _constraint_states(sc, vecs)
     _assert_same_states(got, _propagated(sc, vecs), sc)
-    assert not _propagate._epochs(sc)["blocks"]
+    assert not _propagate._epochs(sc.constraints, sc.burns, sc.model, sc.t0)["blocks"]
 
 
 def test_plan_states_are_the_propagated_constraint_states(numex):

@@ -90,7 +90,7 @@ class _Reduced:
     n_cone: int  # rows after the n equality rows (b = [r; 0])
     eq_rows: np.ndarray  # 0 … n − 1, the rows of b a new r updates
     seg: np.ndarray | None = None  # burn (0 … |S| − 1) of each column
-    polish: np.ndarray | None = None  # B_s,S⁺ once S is reused (dropped when A is updated)
+    polish: tuple | None = None  # (B_s,S, B_s,S⁺) once S is reused (dropped when A is updated)
     fallback: dict | None = None  # set when B_s,S⁺ had to come from the SVD (min_norm_operator)
 
 
@@ -108,6 +108,8 @@ class ReducedSolution:
         Equality dual of the scaled rows (cvxpy convention).
     cols : ndarray of int
         Columns of the final burn set.
+    Bs : ndarray (n, len(cols))
+        ``B_s[:, cols]``, the set's columns of the scaled matrix.
     pinv : ndarray
         ``B_s[:, cols]⁺`` (the polish step within the set; :func:`min_norm_operator`).
     info : dict
@@ -124,6 +126,7 @@ class ReducedSolution:
     burns: np.ndarray
     nu: np.ndarray
     cols: np.ndarray
+    Bs: np.ndarray
     pinv: np.ndarray
     info: dict
     solve_time: float
@@ -297,11 +300,12 @@ class ActiveSet:
         nu = np.asarray(sol.z)[:n]
         return (y_s, nu), sol
 
-    def _pinv(self, red: _Reduced) -> np.ndarray:
-        """``B_s,S⁺`` of the loaded set, kept until the set changes."""
+    def _pinv(self, red: _Reduced) -> tuple[np.ndarray, np.ndarray]:
+        """``(B_s,S, B_s,S⁺)`` of the loaded set, kept until the set changes."""
         if red.polish is None:
             red.fallback = {}
-            red.polish = min_norm_operator(self.Bs[:, red.cols], record=red.fallback)
+            M = self.Bs[:, red.cols]
+            red.polish = (M, min_norm_operator(M, record=red.fallback))
         return red.polish
 
     def _grow(self, inS: np.ndarray, q_out: np.ndarray) -> np.ndarray:
@@ -379,10 +383,10 @@ class ActiveSet:
                     "tol": self.tol,
                     "solver_iterations": iters,
                 }
-                pinv = self._pinv(red)
+                Bsub, pinv = self._pinv(red)
                 if red.fallback:
                     info.update(red.fallback)  # recorded in plan.info["resolve"]
-                return ReducedSolution(y=y, burns=burns, nu=nu, cols=red.cols, pinv=pinv, info=info, solve_time=t_solve), None
+                return ReducedSolution(y=y, burns=burns, nu=nu, cols=red.cols, Bs=Bsub, pinv=pinv, info=info, solve_time=t_solve), None
             inS = self._grow(inS, q_out)
             if inS.sum() > MAX_SHARE * self.K:
                 return None, f"column generation reached {MAX_SHARE:.0%} of the burns after {rnd} rounds"

@@ -30,8 +30,8 @@ import numpy as np
 
 from .._errors import SolverError
 from ..assembly import position_maps
-from ..plans import InequalityError
-from ..safety import abort_cases, check_keep_out, passive_safety, plan_end, separating_halfspace
+from ..plans import InequalityError, horizon_end
+from ..safety import abort_cases, check_keep_out, passive_safety, separating_halfspace
 from ..safety import drift_states
 from ..safety import check_zone
 
@@ -119,7 +119,7 @@ def hold_keep_out(model, plan, solve_paths):
     spec = sc.extensions.get("safety")
     enforce = spec is not None and spec.enforce
     chosen = [z for z in zones if not enforce or spec.zones is None or z.label in spec.zones]
-    t_end = plan_end(plan)
+    t_end = horizon_end(plan.scenario)
     epochs = {}
     for z in zones:
         a, b = z.interval(sc.t0, t_end)

@@ -132,13 +132,14 @@ class ConvexModel:
         the measure is independent of the row's units and stays meaningful
         for rows whose target and terms are all zero.
         """
-        return self._relres(self._Bs @ y, float(np.linalg.norm(y)), self._rhs_scaled())
+        r = self._rhs_scaled()
+        return self._relres(self._Bs @ y - r, float(np.linalg.norm(y)), np.abs(r))
 
-    def _relres(self, By: np.ndarray, ynorm: float, r: np.ndarray) -> np.ndarray:
+    def _relres(self, e: np.ndarray, ynorm: float, absr: np.ndarray) -> np.ndarray:
+        """``|e_i| / (‖B_i‖₂ ynorm + |r_i|)`` for the residual ``e = B_s y − r``."""
         if self._bs_rownorm is None:
             self._bs_rownorm = np.linalg.norm(self._Bs, axis=1)
-        den = self._bs_rownorm * ynorm + np.abs(r)
-        return np.abs(By - r) / np.maximum(den, 1e-300)
+        return np.abs(e) / np.maximum(self._bs_rownorm * ynorm + absr, 1e-300)
 
     def _polish(self, y: np.ndarray) -> np.ndarray:
         """Least-squares projection onto the equality set: y − Bs⁺ (Bs y − rs).
@@ -292,33 +293,37 @@ class ConvexModel:
         plan.info.solver_fallback = fallback
         return plan
 
-    def _finish(self, y, nu, *, name, status, inaccurate, solve_time, polish, tol, reduced=None) -> Plan:
+    def _finish(self, y, nu, *, name, status, inaccurate, solve_time, polish, tol, reduced=None, rhs=None) -> Plan:
         """Polish, check and package a solver point ``y`` (scaled) with equality dual ``nu``.
 
         ``reduced`` (an active-set :class:`~._active_set.ReducedSolution`)
         means y is exactly zero outside ``reduced.cols``: the polish stays
         within those columns (``B_s,S⁺``) so the zeros stay exact, and the
-        plan is verified by propagating the burns that fire only (``make_plan(zero_burns=…)``).
+        plan is verified by propagating the burns that fire only (``make_plan(zero_burns=…)``);
+        ``rhs`` is its scaled right-hand side when the caller has it (:meth:`_rhs_scaled`).
         """
-        r = self._rhs_scaled()
         if reduced is None:
             res_solver = float(self.relative_residual(y).max())
             y_solver = y
             if polish:
                 y = self._polish(y)
             res = float(self.relative_residual(y).max())
-        else:
+            step = float(np.linalg.norm(y - y_solver) / max(np.linalg.norm(y), 1e-300))
+        else:  # zero outside cols; short vectors also keep multithreaded BLAS-1 calls out of the way
+            r = self._rhs_scaled() if rhs is None else rhs
+            absr = np.abs(r)
             cols = reduced.cols
-            Bsub = self._Bs[:, cols]
-            ys0 = y[cols]
-            By = Bsub @ ys0
-            res_solver = float(self._relres(By, math.sqrt(ys0 @ ys0), r).max())
-            ys = ys0
+            ys = y[cols]
+            e = reduced.Bs @ ys - r
+            res = res_solver = float(self._relres(e, math.sqrt(ys @ ys), absr).max())
+            step = 0.0
             if polish:
-                ys = ys0 - reduced.pinv @ (By - r)
+                d = reduced.pinv @ e
+                ys = ys - d
                 y[cols] = ys
-                By = Bsub @ ys
-            res = float(self._relres(By, math.sqrt(ys @ ys), r).max())
+                n1 = math.sqrt(ys @ ys)
+                res = float(self._relres(reduced.Bs @ ys - r, n1, absr).max())
+                step = math.sqrt(d @ d) / max(n1, 1e-300)
         if res > tol:
             inaccurate = True
             warnings.warn(
@@ -327,11 +332,6 @@ class ConvexModel:
                 AccuracyWarning,
                 stacklevel=3,
             )
-        if reduced is None:
-            step = float(np.linalg.norm(y - y_solver) / max(np.linalg.norm(y), 1e-300))
-        else:  # zero outside cols; short vectors also keep multithreaded BLAS-1 calls out of the way
-            d = ys - ys0
-            step = math.sqrt(d @ d) / max(math.sqrt(ys @ ys), 1e-300)
         # So problem.objective.value and user expressions see the polished point (y has
         # the variable's shape by construction; save_value skips the validation).
         self.y.save_value(np.asarray(y, dtype=float))
@@ -386,7 +386,7 @@ class ConvexModel:
         objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
         info["resolve"] = dict(reduced.info)
         return make_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
-                         objective=objective, solver=name, status=status, info=info)
+                         vectors=vecs, objective=objective, solver=name, status=status, info=info)
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
         """Primer vector and Lawden check for a solution (:func:`._primer.model_primer`, cached per model)."""

@@ -162,5 +162,5 @@ def resolve_active_set(model, solver=None, solver_options=None, polish=True, tol
     if red is None:
         return None, reason
     plan = model._finish(red.y, red.nu, name="CLARABEL", status=cp.OPTIMAL, inaccurate=False,
-                        solve_time=red.solve_time, polish=polish, tol=tol, reduced=red)
+                        solve_time=red.solve_time, polish=polish, tol=tol, reduced=red, rhs=r)
     return plan, None

@@ -13,6 +13,7 @@ import functools
 import numpy as np
 
 from .._errors import ScenarioError
+from .._lazy import remember_last
 from ._model import as_model
 
 __all__ = ["propagate", "constraint_states", "constraint_rows", "firing", "MEMO_BURNS"]
@@ -145,7 +146,7 @@ def constraint_states(sc, vecs: np.ndarray, fired: np.ndarray | None = None) -> 
         Post-burn state ``[x, y, z, ẋ, ẏ, ż]`` at each constraint's time, in
         constraint order; length unit and length unit/s.
     """
-    ep = _epochs(sc)
+    ep = _epochs(sc.constraints, sc.burns, sc.model, sc.t0)
     if fired is None:
         fired = firing(vecs)
     if fired.size > MEMO_BURNS:  # e.g. a full solve on a grid: every burn ~nonzero, a set never seen again
@@ -154,53 +155,46 @@ def constraint_states(sc, vecs: np.ndarray, fired: np.ndarray | None = None) -> 
     out = ep["phi0"] @ np.asarray(sc.s0, dtype=float)
     if fired.size:
         key = fired.tobytes()
-        cols = ep["blocks"].get(key)
-        if cols is None:
+        M = ep["blocks"].get(key)
+        if M is None:
             if len(ep["blocks"]) > 64:
                 ep["blocks"].clear()
             bt = ep["burn_times"]
-            cols = ep["blocks"][key] = np.stack([_stm_columns(sc.model, bt[k], ep["times"], True)
-                                                 for k in fired.tolist()])
-        out += np.einsum("bmij,bj->mi", cols, vecs[fired])
+            C = np.stack([_stm_columns(sc.model, bt[k], ep["times"], True) for k in fired.tolist()])  # (b, n, 6, 3)
+            # One (6n × 3b) matrix: the superposition is then a single GEMV.
+            M = ep["blocks"][key] = np.ascontiguousarray(C.transpose(1, 2, 0, 3).reshape(6 * len(ep["times"]), -1))
+            M.setflags(write=False)
+        out += (M @ vecs[fired].ravel()).reshape(-1, 6)
     return out
 
-
-_EPOCHS: dict = {}
 
 #: Largest set of firing burns whose stacked transition matrices are memoised (a re-solve
 #: fires a few dozen at most); larger sets go through :func:`rpoplan.dynamics.propagate`.
 MEMO_BURNS = 64
 
 
-def _epochs(sc) -> dict:
+@remember_last
+def _epochs(constraints: tuple, burns: tuple, model, t0: float) -> dict:
     """The epochs of a scenario with C(t_c − t0) for its constraint times and the stacked
     velocity blocks of each set of firing burns seen so far.
 
-    Kept per (burns, constraint times, model, t0), by value; a re-solve
-    (``with_initial_state``, new targets: the same tuples) finds its entry by
-    identity first.
+    A re-solve (``with_initial_state``, new targets: the same tuples) finds the
+    last entry by identity; other scenarios by value (:func:`_epochs_of`).
+    """
+    return _epochs_of(burns, tuple(c.time for c in constraints), model, t0)
+
+
+@functools.lru_cache(maxsize=16)
+def _epochs_of(burns: tuple, times: tuple, model, t0: float) -> dict:
+    """:func:`_epochs` by value (burns and models hash by value).
+
     The times are checked against t0 here, once, as ``propagate`` checks
     them on every call.
     """
-    last = _EPOCHS.get("last")  # a re-solve: the same tuples as the last call
-    if last is not None and last[0] is sc.constraints and last[1] is sc.burns and last[2] == (sc.model, sc.t0):
-        return last[3]
-    times = tuple(c.time for c in sc.constraints)
-    key = (sc.burns, times, sc.model, sc.t0)  # burns and models hash by value
-    hit = _EPOCHS.get(key)
-    if hit is not None:
-        _EPOCHS["last"] = (sc.constraints, sc.burns, (sc.model, sc.t0), hit)
-        return hit
-    if len(_EPOCHS) > 16:
-        _EPOCHS.clear()
-    burn_times = tuple(b.time for b in sc.burns)
-    if (times and min(times) < sc.t0) or (burn_times and min(burn_times) < sc.t0):
-        raise ScenarioError(f"burn and constraint times must be ≥ t0 = {sc.t0} s", field="t0")
-    hit = {"burns": sc.burns, "times": times, "burn_times": burn_times,
-           "phi0": _stm_columns(sc.model, sc.t0, times, False), "blocks": {}}
-    _EPOCHS[key] = hit
-    _EPOCHS["last"] = (sc.constraints, sc.burns, (sc.model, sc.t0), hit)
-    return hit
+    burn_times = tuple(b.time for b in burns)
+    if (times and min(times) < t0) or (burn_times and min(burn_times) < t0):
+        raise ScenarioError(f"burn and constraint times must be ≥ t0 = {t0} s", field="t0")
+    return {"times": times, "burn_times": burn_times, "phi0": _stm_columns(model, t0, times, False), "blocks": {}}
 
 
 def firing(vecs: np.ndarray) -> np.ndarray:
@@ -208,18 +202,15 @@ def firing(vecs: np.ndarray) -> np.ndarray:
     return np.flatnonzero(vecs.any(axis=1))
 
 
-_ROWS: dict = {}
-
-
+@remember_last
 def constraint_rows(constraints: tuple) -> np.ndarray:
-    """The constraint rows stacked (n, 6), kept for the last few constraint tuples (a re-solve reuses its own)."""
-    last = _ROWS.get("last")  # a re-solve: the same tuple object (hashing it costs ~1 µs per constraint)
-    if last is not None and last[0] is constraints:
-        return last[1]
-    rows = _ROWS.get(constraints)  # constraints hash by value (their rows by bytes)
-    if rows is None:
-        if len(_ROWS) > 16:
-            _ROWS.clear()
-        rows = _ROWS[constraints] = np.array([c.row for c in constraints], dtype=float).reshape(-1, 6)
-    _ROWS["last"] = (constraints, rows)
+    """The constraint rows stacked (n, 6), read-only; a re-solve asks again for its own tuple."""
+    return _rows_of(constraints)
+
+
+@functools.lru_cache(maxsize=16)
+def _rows_of(constraints: tuple) -> np.ndarray:
+    """:func:`constraint_rows` by value (constraints hash by value, their rows by bytes)."""
+    rows = np.array([c.row for c in constraints], dtype=float).reshape(-1, 6)
+    rows.setflags(write=False)
     return rows

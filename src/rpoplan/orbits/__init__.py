@@ -11,20 +11,18 @@
 See docs/orbits.md.
 """
 
-from ._absolute import Orbits
-from ._elements import elements_to_state, state_to_elements
-from ._epoch import format_utc, parse_epoch
-from ._frames import (
-    AXES_FRAMES,
-    RELATIVE_FRAMES,
-    frame_axes,
-    inertial_to_lvlh,
-    inertial_to_ric,
-    lvlh_to_inertial,
-    ric_to_inertial,
-)
-from ._inertial import INERTIAL_FRAMES, to_gcrf
-from ._tle import tle_state
+from .._lazy import lazy_getattr
+
+# Imported when first used: a scenario with a relative target reads only the keys (._keys).
+__getattr__ = lazy_getattr(__name__, {
+    "Orbits": "._absolute",
+    **dict.fromkeys(("elements_to_state", "state_to_elements"), "._elements"),
+    **dict.fromkeys(("format_utc", "parse_epoch"), "._epoch"),
+    **dict.fromkeys(("AXES_FRAMES", "RELATIVE_FRAMES", "frame_axes", "inertial_to_lvlh", "inertial_to_ric",
+                     "lvlh_to_inertial", "ric_to_inertial"), "._frames"),
+    **dict.fromkeys(("INERTIAL_FRAMES", "to_gcrf"), "._inertial"),
+    "tle_state": "._tle",
+})
 
 __all__ = [
     "AXES_FRAMES",

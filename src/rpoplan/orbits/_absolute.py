@@ -23,25 +23,10 @@ from ..dynamics._kepler import true_from_mean
 from ._elements import elements_to_state, state_to_elements
 from ._frames import check_relative_frame, inertial_to_lvlh
 from ._inertial import to_gcrf
+from ._keys import _ANGLES, ABSOLUTE_KEYS, ELEMENT_KEYS, STATE_KEYS, is_absolute
 from ._tle import tle_state
 
 __all__ = ["ABSOLUTE_KEYS", "Orbits", "is_absolute", "absolute_state", "resolve_orbits"]
-
-_ANGLES = ("i", "raan", "argp")
-_ANOMALY = ("true_anomaly", "mean_anomaly")
-#: Keys of an absolute [target] or [chaser] (besides ``body``/``mu``/``dynamics`` of the target).
-ELEMENT_KEYS = ("a", "e") + tuple(k + s for k in _ANGLES + _ANOMALY for s in ("", "_deg"))
-STATE_KEYS = ("frame", "position", "velocity")
-ABSOLUTE_KEYS = ELEMENT_KEYS + STATE_KEYS + ("tle",)
-#: Keys that say a table is absolute.  The anomalies in degrees and the orientation in degrees (i_deg, raan_deg,
-#: argp_deg: what the J2 models and a perturbed truth need) are shared with the relative [target].
-_MARKERS = ("a", "e", "i", "raan", "argp", "mean_anomaly") + STATE_KEYS + ("tle",)
-
-
-def is_absolute(table: Mapping[str, Any]) -> bool:
-    """Whether a [target] table gives an absolute orbit (elements, a state or a TLE)."""
-    return any(k in table for k in _MARKERS)
-
 
 @dataclass(frozen=True, eq=False)
 class Orbits:

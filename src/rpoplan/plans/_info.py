@@ -154,9 +154,18 @@ class PlanInfo(MutableMapping):
         """``info`` as a PlanInfo (a mapping's declared keys become fields, the others :attr:`extra`)."""
         if isinstance(info, PlanInfo):
             return info
-        d = dict(info or {})
-        known = {k: v for k, v in d.items() if k in _FIELD_SET}
-        return cls(**known, extra={k: v for k, v in d.items() if k not in _FIELD_SET})
+        # What __init__ would store, without its 35 keyword defaults (a re-solve builds one per plan).
+        state = _DEFAULT_STATE.copy()
+        extra: dict = {}
+        for k, v in (info or {}).items():
+            if k in _FIELD_SET:
+                state[_STORED.get(k, k)] = v
+            else:
+                extra[k] = v
+        state["extra"] = extra
+        out = object.__new__(cls)
+        out.__dict__.update(state)
+        return out
 
     def __getstate__(self):  # a Deferred holds a callable: send the value
         for f in _LAZY:
@@ -246,3 +255,5 @@ class PlanInfo(MutableMapping):
 _FIELDS = tuple(f.name for f in dataclasses.fields(PlanInfo) if f.name != "extra")
 _FIELD_SET = frozenset(_FIELDS)
 _LAZY = tuple(k for k, v in vars(PlanInfo).items() if isinstance(v, _Lazy))
+_STORED = {k: vars(PlanInfo)[k].key for k in _LAZY}  # a lazy field's value lives under its private key
+_DEFAULT_STATE = {k: v for k, v in PlanInfo().__dict__.items() if k != "extra"}

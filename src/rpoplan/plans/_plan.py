@@ -315,12 +315,14 @@ class Plan:
 
 
 @remember_last
-def _units(constraints: tuple, length_unit: str) -> list[str]:
-    """Each constraint's unit (a re-solve asks again for its own tuple)."""
-    return [constraint_unit(c.key, length_unit) for c in constraints]
+def _layout(constraints: tuple, length_unit: str) -> tuple[list, list, list, list]:
+    """Each constraint's label, target and unit, and the angle rows (a re-solve asks again for its own tuple)."""
+    return ([c.label for c in constraints], [c.target for c in constraints],
+            [constraint_unit(c.key, length_unit) for c in constraints],
+            [i for i, c in enumerate(constraints) if c.key in ANGLE_KEYS])
 
 
-def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, **extra) -> Plan:
+def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, vectors=None, **extra) -> Plan:
     """Build a :class:`Plan` from solved components, checking every constraint by propagation.
 
     Parameters
@@ -333,6 +335,8 @@ def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, **extra
         One zero-Δv result per burn, shared by every burn whose Δv is exactly
         zero (an active-set solution on a grid of thousands of burns creates
         results only for the few that fire).
+    vectors : ndarray (n_burns, 3), optional
+        ``system.dv_vectors(dv)`` when the caller has formed it (read-only afterwards).
     **extra
         Plan fields: ``objective``, ``solver``, ``status``, ``info``.
 
@@ -352,7 +356,7 @@ def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, **extra
     """
     sc = system.scenario
     dv = np.asarray(dv, dtype=float).reshape(-1)
-    vecs = system.dv_vectors(dv)
+    vecs = system.dv_vectors(dv) if vectors is None else vectors
     vecs.setflags(write=False)  # before the burns take their rows as views
     fired = firing(vecs)
     if zero_burns is None:
@@ -375,16 +379,15 @@ def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, **extra
     else:
         states = constraint_states(sc, vecs, fired)
         check_states(sc, dv, states)
-        linear = np.einsum("ij,ij->i", constraint_rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
-        units = _units(sc.constraints, sc.length_unit)
-        for c, s, lin, unit in zip(sc.constraints, states, linear, units):
-            if c.key in ANGLE_KEYS:
-                ach = float(c.achieved(s))
-                res = float(wrap_angle(c.key, ach - c.target))
-            else:
-                ach, res = lin, lin - c.target
-            results.append(_frozen(ConstraintResult, label=c.label, target=c.target, achieved=ach, residual=res,
-                                   unit=unit))
+        labels, targets, units, angles = _layout(sc.constraints, sc.length_unit)
+        ach = np.einsum("ij,ij->i", constraint_rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
+        res = [a - t for a, t in zip(ach, targets)]
+        for i in angles:
+            c = sc.constraints[i]
+            ach[i] = float(c.achieved(states[i]))
+            res[i] = float(wrap_angle(c.key, ach[i] - c.target))
+        results = [_frozen(ConstraintResult, label=lab, target=t, achieved=a, residual=r, unit=u)
+                   for lab, t, a, r, u in zip(labels, targets, ach, res, units)]
     dv.setflags(write=False)
     states.setflags(write=False)
     unknown = set(extra) - {"objective", "solver", "status", "info"}

@@ -16,7 +16,7 @@ from ..plans._info import Deferred
 _LAZY = {
     **dict.fromkeys(("AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety"), "._abort"),
     **dict.fromkeys(("MAX_ECCENTRICITY", "EIVectors", "ei_separation", "ei_vectors"), "._eivec"),
-    **dict.fromkeys(("KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace"), "._zones"),
+    **dict.fromkeys(("KeepOutCheck", "check_keep_out", "check_zone", "separating_halfspace"), "._zones"),
 }
 
 
@@ -29,7 +29,7 @@ def _ei_separation(plan):
     return ei_separation(plan)
 
 
-__all__ = ["MAX_ECCENTRICITY", "EIVectors", "ei_separation", "ei_vectors", "AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "plan_end", "separating_halfspace", "assess"]
+__all__ = ["MAX_ECCENTRICITY", "EIVectors", "ei_separation", "ei_vectors", "AbortCase", "SafetyReport", "abort_cases", "drift_states", "passive_safety", "KeepOutCheck", "check_keep_out", "check_zone", "separating_halfspace", "assess"]
 
 
 def assess(plan) -> None:

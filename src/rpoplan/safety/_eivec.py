@@ -37,8 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._units import to_metres
-from ..plans import coast_arcs
-from ._zones import plan_end
+from ..plans import coast_arcs, horizon_end
 
 __all__ = ["EIVectors", "ei_vectors", "ei_separation", "MAX_ECCENTRICITY"]
 
@@ -132,7 +131,7 @@ def ei_separation(plan) -> tuple[EIVectors, ...] | None:
         return None
     a = radius_m / to_metres(1.0, sc.length_unit)
     n = model.mean_motion
-    arcs = coast_arcs(plan, sc.t0, plan_end(plan))
+    arcs = coast_arcs(plan, sc.t0, horizon_end(sc))
     if not arcs:  # a plan that ends where it starts has no coast
         return ()
     states = plan.trajectory(times=np.array([ta for ta, _ in arcs], dtype=float)).states

@@ -34,7 +34,7 @@ import numpy as np
 
 from ..plans import PATH_TOL, bisect_bound, coast_arcs, coast_bounds, coast_function, coast_samples, horizon_end
 
-__all__ = ["KeepOutCheck", "check_zone", "check_keep_out", "separating_halfspace", "plan_end"]
+__all__ = ["KeepOutCheck", "check_zone", "check_keep_out", "separating_halfspace"]
 
 
 @dataclass(frozen=True)
@@ -89,11 +89,6 @@ class KeepOutCheck:
     def to_dict(self) -> dict:
         return {"label": self.label, "from": self.interval[0], "to": self.interval[1], "factor": self.factor,
                 "margin": self.margin, "time": self.time, "bound": self.bound, "proven": self.proven, "ok": self.ok}
-
-
-def plan_end(plan) -> float:
-    """The end of a plan's horizon, s: its last burn or constraint epoch (:func:`rpoplan.plans.horizon_end`)."""
-    return horizon_end(plan.scenario)
 
 
 def check_zone(model, arcs, zone, *, label: str | None = None, tol: float = PATH_TOL,
@@ -172,7 +167,7 @@ def check_keep_out(plan, zone, *, tol: float = PATH_TOL) -> KeepOutCheck:
     KeepOutCheck
     """
     sc = plan.scenario
-    a, b = zone.interval(sc.t0, plan_end(plan))
+    a, b = zone.interval(sc.t0, horizon_end(sc))
 
     def states(times):
         return plan.trajectory(times=np.asarray(times, dtype=float)).states

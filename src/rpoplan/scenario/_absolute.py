@@ -14,8 +14,7 @@ from typing import Any, Mapping
 from .._errors import ScenarioError, suggest
 from .._units import BODIES, LENGTH_UNITS
 from ..dynamics import DYNAMICS
-from ..orbits._absolute import ABSOLUTE_KEYS, is_absolute, relative_state, resolve_orbits
-from ..orbits._epoch import parse_epoch
+from ..orbits._keys import ABSOLUTE_KEYS, is_absolute
 from ._objects import Target
 from ._validate import check_keys, number, table
 
@@ -38,7 +37,12 @@ def parse_absolute(d: Mapping[str, Any], unit: str):
     -------
     tuple
     """
-    utc = parse_epoch(d["epoch"], "epoch") if "epoch" in d else None
+    if "epoch" in d:
+        from ..orbits._epoch import parse_epoch
+
+        utc = parse_epoch(d["epoch"], "epoch")
+    else:
+        utc = None
     tgt = table(d["target"], "target")
     chaser = table(d["chaser"], "chaser") if "chaser" in d else None
     frame = d.get("relative_frame", "curvilinear")
@@ -53,6 +57,8 @@ def parse_absolute(d: Mapping[str, Any], unit: str):
     if utc is None:
         raise ScenarioError("an absolute [target] (elements, a state or a TLE) needs the scenario's epoch: add"
                             " epoch = \"2026-12-15T12:00:00Z\" (UTC) at the top", field="epoch")
+    from ..orbits._absolute import relative_state, resolve_orbits  # the orbits themselves: only when given
+
     check_keys(tgt, ABSOLUTE_KEYS + _TARGET_EXTRA, "target")
     if chaser is not None:
         check_keys(chaser, ABSOLUTE_KEYS, "chaser")
