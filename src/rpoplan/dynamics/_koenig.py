@@ -343,7 +343,13 @@ class KoenigModel(RelativeModel):
             u.shape + (6, 6))
 
     def prepare(self, epochs) -> None:
-        """Form T and T⁻¹ at these epochs once (a scenario's burn and constraint epochs)."""
+        """Form T and T⁻¹ at these epochs once (a scenario's burn and constraint epochs).
+
+        Parameters
+        ----------
+        epochs : array_like
+            Epochs, s, at which transition matrices will be needed.
+        """
         u = np.unique(np.asarray(epochs, dtype=float).reshape(-1))
         if u.size:
             self._factors(u)
@@ -367,7 +373,18 @@ class KoenigModel(RelativeModel):
         """∂Φ(t', t)/∂t' at t' = t, velocity rows: Richardson-extrapolated central differences (steps h, 2h,
         h = :attr:`ACCEL_STEP`/local_rate(t)); at J2 = 0 they equal Yamanaka–Ankersen's rows to 4e-11 of the rows'
         size at e = 0.7 (truncation and rounding balanced).  With ``osculating``: step
-        :data:`rpoplan.dynamics._meanosc.OSCULATING_ACCEL_STEP` (D(t)'s rounding)."""
+        :data:`rpoplan.dynamics._meanosc.OSCULATING_ACCEL_STEP` (D(t)'s rounding).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rows : ndarray, shape ``np.shape(t) + (3, 6)``
+            R(t): the LVLH acceleration (length unit/s²) of a coasting state is ``R(t) @ s``.
+        """
         step = self.ACCEL_STEP if self._chief is None else OSCULATING_ACCEL_STEP
         return stm_accel_rows(self.stm, self.local_rate, t, step)
 

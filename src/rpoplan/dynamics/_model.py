@@ -92,48 +92,170 @@ class RelativeModel(abc.ABC):
         """Φ(t_to, t_from), shape ``broadcast(t_to, t_from).shape + (6, 6)``: ``s(t_to) = Φ s(t_from)``.
 
         Valid for t_to < t_from too (the inverse transition).
+
+        Parameters
+        ----------
+        t_to, t_from : float or array_like
+            Epochs, s (broadcast against each other).
+
+        Returns
+        -------
+        phi : ndarray, shape ``broadcast(t_to, t_from).shape + (6, 6)``
+            The transition matrix of the LVLH state (x, y, z, ẋ, ẏ, ż) from ``t_from`` to ``t_to``:
+            ``s(t_to) = phi @ s(t_from)`` with the state in any one length unit (and that unit per s).
         """
 
     @abc.abstractmethod
     def accel_rows(self, t) -> np.ndarray:
-        """R(t), shape ``np.shape(t) + (3, 6)``: the coasting acceleration ``[ẍ, ÿ, z̈] = R(t) s`` at epoch t."""
+        """R(t), shape ``np.shape(t) + (3, 6)``: the coasting acceleration ``[ẍ, ÿ, z̈] = R(t) s`` at epoch t.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rows : ndarray, shape ``np.shape(t) + (3, 6)``
+            R(t): the LVLH acceleration (length unit/s²) of a coasting state is ``R(t) @ s``, columns 1/s² on
+            position and 1/s on velocity.
+        """
 
     @abc.abstractmethod
     def rate(self, t):
-        """θ̇(t), rad/s: the target's orbital rate at epoch t (broadcasts)."""
+        """θ̇(t), rad/s: the target's orbital rate at epoch t (broadcasts).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rate : float or ndarray
+            θ̇ at each epoch, rad/s, shaped as ``t`` (a float for a scalar ``t``).
+        """
 
     @abc.abstractmethod
     def radius(self, t):
-        """The target's orbit radius at epoch t, m (broadcasts)."""
+        """The target's orbit radius at epoch t, m (broadcasts).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        radius : float or ndarray
+            The target's distance from the Earth's centre at each epoch, m, shaped as ``t`` (NaN when the model
+            does not know it).
+        """
 
     @abc.abstractmethod
     def true_anomaly(self, t):
         """The target's true anomaly at epoch t, rad, continuous over revolutions (for a circular orbit:
-        its argument of latitude measured from the model's reference epoch)."""
+        its argument of latitude measured from the model's reference epoch).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        theta : float or ndarray
+            The continuous true anomaly at each epoch, rad, shaped as ``t``.
+        """
 
     @abc.abstractmethod
     def epoch_of_anomaly(self, theta):
-        """The epoch at which the (continuous) true anomaly is ``theta``: the inverse of :meth:`true_anomaly`."""
+        """The epoch at which the (continuous) true anomaly is ``theta``: the inverse of :meth:`true_anomaly`.
+
+        Parameters
+        ----------
+        theta : float or array_like
+            Continuous true anomalies, rad.
+
+        Returns
+        -------
+        t : float or ndarray
+            The epoch of each anomaly, s, shaped as ``theta``.
+        """
 
     @abc.abstractmethod
     def after_degrees(self, t: float, degrees: float) -> float:
-        """The epoch at which the target's true anomaly has advanced by ``degrees`` from its value at ``t``."""
+        """The epoch at which the target's true anomaly has advanced by ``degrees`` from its value at ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Starting epoch, s.
+        degrees : float
+            Advance of the true anomaly, deg (negative goes back).
+
+        Returns
+        -------
+        epoch : float
+            The epoch at which the true anomaly equals its value at ``t`` plus ``degrees``, s.
+        """
 
     @abc.abstractmethod
     def local_rate(self, t):
-        """max(θ̇, √(μ/r³)) at epoch t, rad/s (broadcasts): the fastest natural rate of the coasting motion."""
+        """max(θ̇, √(μ/r³)) at epoch t, rad/s (broadcasts): the fastest natural rate of the coasting motion.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rate : float or ndarray
+            max(θ̇, √(μ/r³)) at each epoch, rad/s, shaped as ``t``.
+        """
 
     @abc.abstractmethod
     def phase_span(self, t_a: float, t_b: float) -> float:
-        """Ψ(t_b) − Ψ(t_a), rad, with dΨ = :meth:`local_rate` dt (ω (t_b − t_a) for CW)."""
+        """Ψ(t_b) − Ψ(t_a), rad, with dΨ = :meth:`local_rate` dt (ω (t_b − t_a) for CW).
+
+        Parameters
+        ----------
+        t_a, t_b : float
+            Epochs, s.
+
+        Returns
+        -------
+        span : float
+            Ψ(t_b) − Ψ(t_a), rad (negative when t_b < t_a).
+        """
 
     @abc.abstractmethod
     def sample(self, t_a: float, t_b: float, n: int) -> np.ndarray:
-        """``n`` epochs from t_a to t_b (both included, increasing) equally spaced in the phase Ψ."""
+        """``n`` epochs from t_a to t_b (both included, increasing) equally spaced in the phase Ψ.
+
+        Parameters
+        ----------
+        t_a, t_b : float
+            First and last epoch, s.
+        n : int
+            Number of epochs.
+
+        Returns
+        -------
+        epochs : ndarray, shape (n,)
+            Increasing epochs, s, from exactly ``t_a`` to exactly ``t_b``.
+        """
 
     def prepare(self, epochs) -> None:
         """A hint that transition matrices between these epochs will be asked for (a model may precompute);
-        the default does nothing."""
+        the default does nothing.
+
+        Parameters
+        ----------
+        epochs : array_like
+            Epochs, s, at which transition matrices will be needed.
+        """
 
     def superpose(self, times, burn_times, burn_dvs, out=None) -> np.ndarray:
         """Σ_{t_k ≤ t} Φ(t, t_k)[:, 3:6] Δv_k at each of ``times``: what the impulses add to the state, (m, 6).
@@ -238,6 +360,22 @@ class CWModel(RelativeModel):
         C = Σ cos φ_k Δv_k, S_s = Σ sin φ_k Δv_k: O(times + burns).  Its rounding is absolute, of order
         ε Σ‖Δv_k‖ (1 + φ)/ω in position, where the pairwise sum is relative per term; so up to
         :data:`PAIRWISE_LIMIT` pairs every pair is evaluated as the base class does.
+
+        Parameters
+        ----------
+        times : ndarray, shape (m,)
+            Epochs, s.
+        burn_times : ndarray, shape (b,)
+            Burn epochs, s.
+        burn_dvs : ndarray, shape (b, 3)
+            The burns' LVLH Δv, length unit/s.
+        out : ndarray, shape (m, 6), optional
+            Added to in place (e.g. the coasted initial state).
+
+        Returns
+        -------
+        states : ndarray, shape (m, 6)
+            The LVLH state (length unit, length unit/s) the burns add at each of ``times``; ``out`` when given.
         """
         times = np.asarray(times, dtype=float).reshape(-1)
         bt = np.asarray(burn_times, dtype=float).reshape(-1)

@@ -265,7 +265,13 @@ class SSModel(RelativeModel):
         return M
 
     def prepare(self, epochs) -> None:
-        """With ``osculating``: form the osculating ↔ mean maps at these epochs once."""
+        """With ``osculating``: form the osculating ↔ mean maps at these epochs once.
+
+        Parameters
+        ----------
+        epochs : array_like
+            Epochs, s, at which transition matrices will be needed.
+        """
         if self._chief is not None:
             self._chief.maps(np.unique(np.asarray(epochs, dtype=float)))
 

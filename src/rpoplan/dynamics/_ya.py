@@ -331,7 +331,18 @@ class YAModel(RelativeModel):
         """θ(t) from Kepler's equation, M = M_ref + n(t − t_ref), unwrapped (continuous over revolutions).
 
         The anomalies of the last few thousand epochs seen are kept (a plan's epochs recur in every
-        transition matrix of its assembly, checks and re-solves)."""
+        transition matrix of its assembly, checks and re-solves).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        theta : float or ndarray
+            The continuous true anomaly at each epoch, rad, shaped as ``t`` (a float for a scalar ``t``).
+        """
         t = np.asarray(t, dtype=float)
         if t.size > _MEMO_BATCH:
             return self._anomaly(t)
@@ -366,17 +377,50 @@ class YAModel(RelativeModel):
         return 1.0 + self.e * np.cos(self.true_anomaly(t))
 
     def rate(self, t):
-        """θ̇ = k²ρ², rad/s."""
+        """θ̇ = k²ρ², rad/s.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rate : float or ndarray
+            θ̇ at each epoch, rad/s, shaped as ``t`` (a float for a scalar ``t``).
+        """
         r = self._cache["k2"] * self._rho(t) ** 2
         return r if np.ndim(r) else float(r)
 
     def radius(self, t):
-        """r = p/ρ, m."""
+        """r = p/ρ, m.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        radius : float or ndarray
+            The target's orbit radius at each epoch, m, shaped as ``t`` (a float for a scalar ``t``).
+        """
         r = self._cache["p"] / self._rho(t)
         return r if np.ndim(r) else float(r)
 
     def local_rate(self, t):
-        """max(θ̇, √(μ/r³)) = √(μ/r³) max(√ρ, 1) (θ̇² = ρ μ/r³)."""
+        """max(θ̇, √(μ/r³)) = √(μ/r³) max(√ρ, 1) (θ̇² = ρ μ/r³).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rate : float or ndarray
+            The fastest natural rate of the coasting motion at each epoch, rad/s, shaped as ``t``.
+        """
         rho = self._rho(t)
         k = self._cache["k2"] * rho**1.5  # √(μ/r³) = k² ρ^{3/2}
         r = k * np.maximum(np.sqrt(rho), 1.0)
@@ -398,7 +442,13 @@ class YAModel(RelativeModel):
 
     def prepare(self, epochs) -> None:
         """Solve Kepler's equation and form the per-epoch factors at these epochs once (memoised; a
-        scenario's burn and constraint epochs)."""
+        scenario's burn and constraint epochs).
+
+        Parameters
+        ----------
+        epochs : array_like
+            Epochs, s, at which transition matrices will be needed.
+        """
         u = np.unique(np.asarray(epochs, dtype=float).reshape(-1))
         if 0 < u.size <= _MEMO_BATCH:
             self._factors_of(u, np.asarray(self.true_anomaly(u), dtype=float).reshape(-1))
@@ -435,6 +485,22 @@ class YAModel(RelativeModel):
         Lo(t) Ro(t_k) (out of plane), the sum over the burns before t is L(t) Σ R(t_k)V_k +
         k² l(t) ((t − o) Σ c_k − Σ (t_k − o) c_k) with c_k = R(t_k)[3]·V_k: prefix sums over the burns sorted
         by time, O(times + burns) instead of O(times × burns) transition matrices.
+
+        Parameters
+        ----------
+        times : ndarray, shape (m,)
+            Epochs, s.
+        burn_times : ndarray, shape (b,)
+            Burn epochs, s.
+        burn_dvs : ndarray, shape (b, 3)
+            The burns' LVLH Δv, length unit/s.
+        out : ndarray, shape (m, 6), optional
+            Added to in place (e.g. the coasted initial state).
+
+        Returns
+        -------
+        states : ndarray, shape (m, 6)
+            The LVLH state (length unit, length unit/s) the burns add at each of ``times``; ``out`` when given.
         """
         times = np.asarray(times, dtype=float).reshape(-1)
         bt = np.asarray(burn_times, dtype=float).reshape(-1)
@@ -464,7 +530,18 @@ class YAModel(RelativeModel):
         return out
 
     def accel_rows(self, t) -> np.ndarray:
-        """R(t) with [ẍ, ÿ, z̈] = R(t) s (module docstring), shape ``np.shape(t) + (3, 6)``."""
+        """R(t) with [ẍ, ÿ, z̈] = R(t) s (module docstring), shape ``np.shape(t) + (3, 6)``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        rows : ndarray, shape ``np.shape(t) + (3, 6)``
+            R(t): the LVLH acceleration (length unit/s²) of a coasting state is ``R(t) @ s``.
+        """
         th = np.asarray(self.true_anomaly(t), dtype=float)
         e, k2 = self.e, self._cache["k2"]
         rho = 1.0 + e * np.cos(th)
