@@ -59,7 +59,18 @@ class ScenarioError(RpoplanError, ValueError):
         return where + self.message
 
     def with_source(self, source: str) -> "ScenarioError":
-        """Return a copy of this error that names the file it came from."""
+        """Return a copy of this error that names the file it came from.
+
+        Parameters
+        ----------
+        source : str
+            The file the scenario came from.
+
+        Returns
+        -------
+        error : ScenarioError
+            A new error with this one's message and field and ``source``.
+        """
         return ScenarioError(self.message, field=self.field, source=source)
 
 

@@ -117,14 +117,52 @@ class Dispersion:
     @classmethod
     def from_sigma(cls, sigma, *, seed: int | None = None, samples: int | None = None,
                    field: str = "dispersion.sigma", length_unit: str | None = None) -> Dispersion:
-        """Independent axes with standard deviations ``sigma`` (6 numbers, ≥ 0)."""
+        """Independent axes with standard deviations ``sigma`` (6 numbers, ≥ 0).
+
+        Parameters
+        ----------
+        sigma : array_like, shape (6,)
+            1σ of x, y, z (length unit) and ẋ, ẏ, ż (length unit/s).
+        seed : int, optional
+            Root of the sample streams (None: :data:`DEFAULT_SEED`).
+        samples : int, optional
+            Default sample count of a sweep.
+        field : str
+            Field named in error messages.
+        length_unit : str, optional
+            The scenario's length unit, named in error messages.
+
+        Returns
+        -------
+        dispersion : Dispersion
+            C = diag σ², L = diag σ, no navigation or execution errors.
+        """
         C, L = sigma_covariance(sigma, field, length_unit)
         return cls._make(C, L, seed, samples, field)
 
     @classmethod
     def from_covariance(cls, covariance, *, seed: int | None = None, samples: int | None = None,
                         field: str = "dispersion.covariance", length_unit: str | None = None) -> Dispersion:
-        """A full 6 × 6 covariance, symmetric positive semidefinite."""
+        """A full 6 × 6 covariance, symmetric positive semidefinite.
+
+        Parameters
+        ----------
+        covariance : array_like, shape (6, 6)
+            C, in length unit² and (length unit/s)² (cross terms length unit²/s).
+        seed : int, optional
+            Root of the sample streams (None: :data:`DEFAULT_SEED`).
+        samples : int, optional
+            Default sample count of a sweep.
+        field : str
+            Field named in error messages.
+        length_unit : str, optional
+            The scenario's length unit, named in error messages.
+
+        Returns
+        -------
+        dispersion : Dispersion
+            C with its factor L (L Lᵀ = C), no navigation or execution errors.
+        """
         C, L = checked_covariance(covariance, field, length_unit)
         return cls._make(C, L, seed, samples, field)
 
@@ -141,13 +179,41 @@ class Dispersion:
 
     @classmethod
     def zero(cls, *, seed: int | None = None, samples: int | None = None) -> Dispersion:
-        """No initial-state dispersion (C = 0): for navigation or execution errors alone."""
+        """No initial-state dispersion (C = 0): for navigation or execution errors alone.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Root of the sample streams (None: :data:`DEFAULT_SEED`).
+        samples : int, optional
+            Default sample count of a sweep.
+
+        Returns
+        -------
+        dispersion : Dispersion
+            C = L = 0, no navigation or execution errors (add them with :meth:`with_errors`).
+        """
         z = np.zeros((6, 6))
         return cls._make(z, z, seed, samples, "dispersion")
 
     def with_options(self, *, seed: int | None = None, samples: int | None = None,
                      guidance: str | None = None) -> Dispersion:
-        """A copy with the seed, sample count and/or guidance mode replaced (None keeps the current one)."""
+        """A copy with the seed, sample count and/or guidance mode replaced (None keeps the current one).
+
+        Parameters
+        ----------
+        seed : int, optional
+            New root of the sample streams.
+        samples : int, optional
+            New default sample count.
+        guidance : str, optional
+            ``"closed-loop"`` or ``"open-loop"``.
+
+        Returns
+        -------
+        dispersion : Dispersion
+            The checked copy; the covariance and error models are this one's.
+        """
         return replace(
             self,
             seed=self.seed if seed is None else _check_seed(seed, "seed"),
@@ -157,7 +223,22 @@ class Dispersion:
 
     def with_errors(self, *, navigation: NavigationError | None = None, execution: ExecutionError | None = None,
                     guidance: str | None = None) -> Dispersion:
-        """A copy with these error models (and guidance mode) — e.g. another's, after ``--sigma`` replaced C."""
+        """A copy with these error models (and guidance mode) — e.g. another's, after ``--sigma`` replaced C.
+
+        Parameters
+        ----------
+        navigation : NavigationError, optional
+            Navigation error at each burn (None: perfect navigation).
+        execution : ExecutionError, optional
+            Gates execution errors (None: burns executed exactly).
+        guidance : str, optional
+            ``"closed-loop"`` or ``"open-loop"`` (None keeps this one's).
+
+        Returns
+        -------
+        dispersion : Dispersion
+            The copy; covariance, seed and samples are this one's, both error models are replaced (None clears one).
+        """
         return replace(self, navigation=navigation, execution=execution,
                        guidance=self.guidance if guidance is None else check_guidance(guidance, "guidance"))
 
@@ -177,7 +258,14 @@ class Dispersion:
         return DEFAULT_SEED if self.seed is None else self.seed
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: sigma, covariance, seed, samples, guidance, navigation, execution."""
+        """JSON-ready: sigma, covariance, seed, samples, guidance, navigation, execution.
+
+        Returns
+        -------
+        data : dict
+            ``sigma`` (6 floats), ``covariance`` (6 × 6 nested lists), ``seed`` (the effective seed), ``samples``,
+            ``guidance``, and ``navigation`` / ``execution`` (their ``to_dict()`` or None).
+        """
         return {
             "sigma": [float(v) for v in self.sigma],
             "covariance": [[float(v) for v in row] for row in self.covariance],
@@ -190,11 +278,35 @@ class Dispersion:
 
     # ------------------------------------------------------------ sampling
     def standard_normals(self, lo: int, hi: int) -> np.ndarray:
-        """The z of samples ``lo … hi−1``, shape (hi − lo, 6) (see the module docstring)."""
+        """The z of samples ``lo … hi−1``, shape (hi − lo, 6) (see the module docstring).
+
+        Parameters
+        ----------
+        lo, hi : int
+            First and one-past-last sample index.
+
+        Returns
+        -------
+        z : ndarray, shape (hi - lo, 6)
+            Independent standard normal draws of those samples, the same whatever block they are drawn in.
+        """
         return sample_range(self.effective_seed, lo, hi)
 
     def sample(self, s0, lo: int, hi: int) -> np.ndarray:
-        """Initial states ``s̄0 + L z`` of samples ``lo … hi−1``, shape (hi − lo, 6)."""
+        """Initial states ``s̄0 + L z`` of samples ``lo … hi−1``, shape (hi − lo, 6).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,)
+            The mean initial state s̄0 (length unit, length unit/s).
+        lo, hi : int
+            First and one-past-last sample index.
+
+        Returns
+        -------
+        states : ndarray, shape (hi - lo, 6)
+            The sampled LVLH initial states, in the units of ``s0``.
+        """
         z = self.standard_normals(lo, hi)
         return np.asarray(s0, dtype=float) + z @ self.factor.T
 

@@ -155,7 +155,18 @@ class GlideslopeProblem:
         return 0.0 if self.model is None else float(self.model.eccentricity)
 
     def require_circular(self, what: str) -> None:
-        """Raise a ScenarioError when the target is eccentric: ``what`` is a Clohessy–Wiltshire result."""
+        """Raise a ScenarioError when the target is eccentric: ``what`` is a Clohessy–Wiltshire result.
+
+        Parameters
+        ----------
+        what : str
+            The result asked for, named in the message.
+
+        Raises
+        ------
+        ScenarioError
+            The target's eccentricity is > 0 (``field="target.eccentricity"``).
+        """
         if self.eccentricity > 0.0:
             raise ScenarioError(
                 f"{what} is a Clohessy–Wiltshire result (Zanetti & Clark), valid for a circular target only; this"

@@ -71,7 +71,13 @@ class GridSpec:
         return np.linspace(self.start, self.end, self.count + 2)[1:-1]
 
     def names(self) -> list[str]:
-        """Burn names of the grid times, in time order."""
+        """Burn names of the grid times, in time order.
+
+        Returns
+        -------
+        names : list of str
+            ``NAME`` followed by the index zero-padded to a common width (``g00`` … ``g19``), ``count`` of them.
+        """
         w = len(str(self.count - 1))
         return [f"{self.name}{i:0{w}d}" for i in range(self.count)]
 

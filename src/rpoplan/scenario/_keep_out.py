@@ -77,12 +77,34 @@ class KeepOutZone:
         return float(self.semi_axes.min())
 
     def factor(self, r) -> np.ndarray:
-        """q(r) = ‖A (r − c)‖ for positions (..., 3): < 1 inside (dimensionless)."""
+        """q(r) = ‖A (r − c)‖ for positions (..., 3): < 1 inside (dimensionless).
+
+        Parameters
+        ----------
+        r : array_like, shape (..., 3)
+            LVLH positions, length unit.
+
+        Returns
+        -------
+        q : ndarray, shape (...)
+            The zone's scaled distance ‖A (r − c)‖ at each position: < 1 inside, 1 on the boundary.
+        """
         d = (np.asarray(r, dtype=float) - self.centre) @ self.matrix.T
         return np.sqrt(np.einsum("...i,...i->...", d, d))
 
     def interval(self, t0: float, t_end: float) -> tuple[float, float]:
-        """The epochs it holds on within a plan from t0 to t_end, s."""
+        """The epochs it holds on within a plan from t0 to t_end, s.
+
+        Parameters
+        ----------
+        t0, t_end : float
+            The plan's first and last epoch, s.
+
+        Returns
+        -------
+        start, end : float
+            The zone's active window clipped to [t0, t_end], s (start > end when the windows do not meet).
+        """
         a = t0 if self.start is None else max(t0, self.start)
         b = t_end if self.end is None else min(t_end, self.end)
         return a, b

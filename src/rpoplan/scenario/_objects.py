@@ -208,7 +208,13 @@ class Burn(_Picklable):
     bounds: Mapping[int, tuple[float, float]] = field(default_factory=lambda: MappingProxyType({}))
 
     def labels(self) -> list[str]:
-        """Column labels ``NAME.axis`` of the selected components."""
+        """Column labels ``NAME.axis`` of the selected components.
+
+        Returns
+        -------
+        labels : list of str
+            ``NAME.x``, ``NAME.y`` or ``NAME.z`` for each selected LVLH component, in the order of ``components``.
+        """
         return [f"{self.name}.{AXES[c]}" for c in self.components]
 
     def __hash__(self) -> int:  # by value: bounds is a read-only mapping
@@ -266,7 +272,19 @@ class Constraint:
         return hash(self._key())
 
     def achieved(self, state: np.ndarray) -> float:
-        """The constrained quantity evaluated on a post-event state (target's units)."""
+        """The constrained quantity evaluated on a post-event state (target's units).
+
+        Parameters
+        ----------
+        state : ndarray, shape (6,)
+            The LVLH state just after the constraint's event (length unit, length unit/s).
+
+        Returns
+        -------
+        value : float
+            The quantity in the units of ``target`` (length unit, length unit/s, rad or deg); an elevation on the
+            branch nearest ``target`` (the linear row fixes it modulo π).
+        """
         if self.key in ANGLE_KEYS:
             theta = elevation_of(state)
             # The linear form fixes θ only modulo π: report the branch nearest the target.
@@ -484,14 +502,42 @@ class Scenario(_Picklable):
         return {b.name: b.time for b in self.burns}
 
     def burn(self, name: str) -> Burn:
-        """The burn called ``name``."""
+        """The burn called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            A burn's name.
+
+        Returns
+        -------
+        burn : Burn
+            The burn of ``burns`` with that name.
+
+        Raises
+        ------
+        KeyError
+            No burn has that name (the message suggests near names).
+        """
         for b in self.burns:
             if b.name == name:
                 return b
         raise KeyError(f"no burn named {name!r}{suggest(name, [b.name for b in self.burns])}")
 
     def with_initial_state(self, s0) -> "Scenario":
-        """A copy of this scenario with another initial state (same units)."""
+        """A copy of this scenario with another initial state (same units).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,)
+            The new LVLH initial state, in this scenario's length unit and length unit/s.
+
+        Returns
+        -------
+        scenario : Scenario
+            This scenario with ``s0`` replaced (read-only) and the chaser's inertial state dropped from ``orbits``
+            (the target's orbit is kept).
+        """
         s = np.array(s0, dtype=float).reshape(6)
         if not np.isfinite(s).all():
             raise ScenarioError("initial state must be finite", field="initial.state")
@@ -506,7 +552,20 @@ class Scenario(_Picklable):
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str | None = None) -> "Scenario":
-        """Build a scenario from a parsed TOML document (see README, "Scenario files")."""
+        """Build a scenario from a parsed TOML document (see README, "Scenario files").
+
+        Parameters
+        ----------
+        data : Mapping
+            The parsed document (tables as nested mappings).
+        source : str, optional
+            The file it came from, named in errors.
+
+        Returns
+        -------
+        scenario : Scenario
+            The validated scenario.
+        """
         from ._parse import build  # the format lives with its parser
 
         try:

@@ -84,6 +84,16 @@ class PathConstraint:
         * cone ``‖r‖ cos α ≤ â · r``: ``‖r‖ cos α − â · r``;
         * keep-out ``n̂ · r ≥ offset``: ``offset − n̂ · r``;
         * box ``lower ≤ r ≤ upper``: the largest excess over the bounds.
+
+        Parameters
+        ----------
+        r : array_like, shape (..., 3)
+            LVLH positions, length unit.
+
+        Returns
+        -------
+        g : ndarray, shape (...)
+            The violation at each position, length unit (≤ 0 where the constraint holds).
         """
         r = np.asarray(r, dtype=float)
         if self.kind == "cone":
@@ -105,7 +115,18 @@ class PathConstraint:
 
     def quantity(self, r) -> np.ndarray:
         """Size of the constrained quantity at positions ``r`` (..., 3): |n̂·r| for a half-space, the
-        largest |r_i| over the bounded axes of a box, ‖r‖ for a cone (length unit)."""
+        largest |r_i| over the bounded axes of a box, ‖r‖ for a cone (length unit).
+
+        Parameters
+        ----------
+        r : array_like, shape (..., 3)
+            LVLH positions, length unit.
+
+        Returns
+        -------
+        size : ndarray, shape (...)
+            The quantity's size at each position, length unit (the scale a violation is judged against).
+        """
         r = np.asarray(r, dtype=float)
         if self.kind == "keep_out":
             return np.abs(r @ self.normal)
@@ -118,7 +139,13 @@ class PathConstraint:
         return np.linalg.norm(r, axis=-1)
 
     def size(self) -> float:
-        """The constraint's own length (|offset|, the largest finite box bound; 0 for a cone)."""
+        """The constraint's own length (|offset|, the largest finite box bound; 0 for a cone).
+
+        Returns
+        -------
+        length : float
+            |offset| for a keep-out half-space, the largest finite |bound| for a box, 0 for a cone; length unit.
+        """
         if self.kind == "keep_out":
             return abs(float(self.offset))
         if self.kind == "box":
