@@ -62,28 +62,91 @@ class LinearSystem:
         The epochs, rows and burns must be the scenario's own (the caller's promise: A and B are kept, with
         the memoised diagnosis and influence, which depend on them only).  A field copy, not
         ``dataclasses.replace``, which re-reads the fields on every call (a re-solve's budget is ~100 µs).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario with the same epochs, rows and burns.
+        s_c : ndarray, shape (n_rows,)
+            Its constraint targets.
+
+        Returns
+        -------
+        system : LinearSystem
+            A new system sharing this one's A, B and memoised facts.
         """
         new = object.__new__(LinearSystem)
         new.__dict__.update(self.__dict__, scenario=scenario, s_c=s_c)
         return new
 
     def rhs(self, s0=None) -> np.ndarray:
-        """``s_c − A s0``: what the burns must supply (``s0`` defaults to the scenario's)."""
+        """``s_c − A s0``: what the burns must supply (``s0`` defaults to the scenario's).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,), optional
+            LVLH initial state (length unit, length unit/s); the scenario's when omitted.
+
+        Returns
+        -------
+        rhs : ndarray, shape (n_rows,)
+            ``s_c − A s0``, in each row's units.
+        """
         s0 = self.scenario.s0 if s0 is None else np.asarray(s0, dtype=float)
         return self.s_c - self.A @ s0
 
     def residual(self, dv, s0=None) -> np.ndarray:
-        """``A s0 + B dv − s_c`` for a component vector ``dv`` (shape (m,))."""
+        """``A s0 + B dv − s_c`` for a component vector ``dv`` (shape (m,)).
+
+        Parameters
+        ----------
+        dv : array_like, shape (m,)
+            Burn components, length unit/s, in the order of ``col_labels``.
+        s0 : array_like, shape (6,), optional
+            LVLH initial state; the scenario's when omitted.
+
+        Returns
+        -------
+        residual : ndarray, shape (n_rows,)
+            ``A s0 + B dv − s_c``, in each row's units (0 for an exact plan).
+        """
         return self.B @ np.asarray(dv, dtype=float) - self.rhs(s0)
 
     def dv_vectors(self, dv) -> np.ndarray:
-        """Scatter a component vector into per-burn Δv vectors, shape (n_burns, 3)."""
+        """Scatter a component vector into per-burn Δv vectors, shape (n_burns, 3).
+
+        Parameters
+        ----------
+        dv : array_like, shape (m,)
+            Burn components, length unit/s, in the order of ``col_labels``.
+
+        Returns
+        -------
+        vectors : ndarray, shape (n_burns, 3)
+            Each burn's LVLH Δv, length unit/s; components a burn does not select are 0.
+        """
         out = np.zeros((len(self.scenario.burns), 3))
         out[self.col_burn, self.col_axis] = np.asarray(dv, dtype=float)
         return out
 
     def table(self, which: str = "B", scale: float = 1e-4, decimals: int = 4) -> str:
-        """Labelled text table of ``A`` or ``B`` times ``scale`` (the paper prints ×10⁻⁴)."""
+        """Labelled text table of ``A`` or ``B`` times ``scale`` (the paper prints ×10⁻⁴).
+
+        Parameters
+        ----------
+        which : {"A", "B"}
+            The matrix to print.
+        scale : float
+            Factor applied to every entry.
+        decimals : int
+            Digits after the decimal point.
+
+        Returns
+        -------
+        text : str
+            A header of column labels (burn components for B, state components for A), then one line per
+            constraint row headed by its label.
+        """
         M = {"A": self.A, "B": self.B}[which] * scale
         cols = list(self.col_labels) if which == "B" else ["x", "y", "z", "xdot", "ydot", "zdot"]
         w = max(10, decimals + 6, *(len(c) + 1 for c in cols))

@@ -119,7 +119,18 @@ class Backend:
         return self.interface == "qpsolvers" and self.name in PD_ONLY
 
     def accepts(self, problem_class: str) -> bool:
-        """True when ``problem_class`` (LP, QP or SOCP) is among :attr:`classes`."""
+        """True when ``problem_class`` (LP, QP or SOCP) is among :attr:`classes`.
+
+        Parameters
+        ----------
+        problem_class : str
+            ``"LP"``, ``"QP"`` or ``"SOCP"``.
+
+        Returns
+        -------
+        bool
+            The backend solves that class of problem.
+        """
         return problem_class in self.classes
 
 

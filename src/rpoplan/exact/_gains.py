@@ -46,7 +46,20 @@ class ExactGains:
 
     @classmethod
     def from_system(cls, scenario, *, max_condition: float = MAX_CONDITION) -> "ExactGains":
-        """Form the gains of a square scenario or system (one LU of B, :func:`precompute_gains`)."""
+        """Form the gains of a square scenario or system (one LU of B, :func:`precompute_gains`).
+
+        Parameters
+        ----------
+        scenario : Scenario or LinearSystem
+            A square problem: as many burn components as constraint rows.
+        max_condition : float
+            Largest physical-scale condition number accepted.
+
+        Returns
+        -------
+        gains : ExactGains
+            G = −B⁻¹A and d = B⁻¹s_c (read-only) with the system they came from.
+        """
         system = as_system(scenario)
         check_square(system, max_condition)
         # One LU of B for all seven right-hand sides (numpy only: keeps the CLI light).
@@ -126,14 +139,36 @@ class ExactGains:
         return gt
 
     def dv_vectors(self, s0) -> np.ndarray:
-        """Per-burn Δv vectors for a batch, shape (n, n_burns, 3)."""
+        """Per-burn Δv vectors for a batch, shape (n, n_burns, 3).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,) or (n, 6)
+            LVLH initial states (length unit, length unit/s).
+
+        Returns
+        -------
+        dv : ndarray, shape (n, n_burns, 3)
+            Each state's LVLH Δv per burn, length unit/s (n = 1 for a single state); unselected components are 0.
+        """
         comp = np.atleast_2d(self.solve(s0))
         out = np.zeros((comp.shape[0], len(self.system.scenario.burns), 3))
         out[:, self.system.col_burn, self.system.col_axis] = comp
         return out
 
     def total_dv(self, s0) -> np.ndarray:
-        """Σ ‖Δv_k‖ per initial state, shape (n,)."""
+        """Σ ‖Δv_k‖ per initial state, shape (n,).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,) or (n, 6)
+            LVLH initial states (length unit, length unit/s).
+
+        Returns
+        -------
+        total : ndarray, shape (n,)
+            Σ_k ‖Δv_k‖ of each state's plan, length unit/s.
+        """
         return np.linalg.norm(self.dv_vectors(s0), axis=2).sum(axis=1)
 
 

@@ -93,6 +93,13 @@ class ArcApproach:
     proven: bool
 
     def to_dict(self) -> dict:
+        """The arc's closest approach as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``from`` and ``to`` (s), ``range`` and ``bound`` (length unit), ``time`` (s) and ``proven``.
+        """
         return {"from": self.start, "to": self.end, "range": self.range, "time": self.time, "bound": self.bound,
                 "proven": self.proven}
 
@@ -125,6 +132,14 @@ class ClosestApproach:
     evaluations: int
 
     def to_dict(self) -> dict:
+        """The closest approach as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``range`` and ``bound`` (length unit), ``time`` (s), ``proven``, ``evaluations`` and ``arcs`` (each
+            arc's :meth:`ArcApproach.to_dict`).
+        """
         return {"range": self.range, "time": self.time, "bound": self.bound, "proven": self.proven,
                 "evaluations": self.evaluations, "arcs": [a.to_dict() for a in self.arcs]}
 

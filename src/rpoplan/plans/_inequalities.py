@@ -128,6 +128,14 @@ class PathCheck:
         return self.bound <= self.tol * self.scale
 
     def to_dict(self) -> dict:
+        """The check as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``label``, ``kind``, ``from`` and ``to`` (s), ``worst``, ``margin``, ``scale`` and ``bound`` (length
+            unit), ``time`` (s), ``relative`` (worst / scale), ``proven`` and ``ok``.
+        """
         return {"label": self.label, "kind": self.kind, "from": self.interval[0], "to": self.interval[1],
                 "worst": self.worst, "time": self.time, "margin": self.margin, "scale": self.scale,
                 "relative": self.worst / self.scale, "bound": self.bound, "proven": self.proven, "ok": self.ok}

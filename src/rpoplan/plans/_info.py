@@ -151,7 +151,18 @@ class PlanInfo(MutableMapping):
 
     @classmethod
     def of(cls, info) -> "PlanInfo":
-        """``info`` as a PlanInfo (a mapping's declared keys become fields, the others :attr:`extra`)."""
+        """``info`` as a PlanInfo (a mapping's declared keys become fields, the others :attr:`extra`).
+
+        Parameters
+        ----------
+        info : PlanInfo, Mapping or None
+            A method's facts about its solve.
+
+        Returns
+        -------
+        info : PlanInfo
+            ``info`` itself when it is a PlanInfo, else a new one (empty for None).
+        """
         if isinstance(info, PlanInfo):
             return info
         d = dict(info or {})
@@ -216,7 +227,14 @@ class PlanInfo(MutableMapping):
         return {c.label: c.margin for c in (self.path or ())}
 
     def to_json(self) -> dict[str, Any]:
-        """The JSON fields (``docs/json.md``): numbers, strings, booleans and lists of them; no solver objects."""
+        """The JSON fields (``docs/json.md``): numbers, strings, booleans and lists of them; no solver objects.
+
+        Returns
+        -------
+        data : dict
+            The scalar facts that are set, with the active burns, inequality violations, re-solve facts, Lawden
+            verdict, path and keep-out checks, safety report and EI separations when present, and ``fallbacks``.
+        """
         out: dict[str, Any] = {}
         for k in self:
             v = self[k]

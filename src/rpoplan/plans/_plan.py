@@ -199,7 +199,18 @@ class Plan:
         return self.system.residual(self.components)
 
     def active_burns(self, share: float | None = None) -> tuple[BurnResult, ...]:
-        """Burns that fire: ‖Δv_k‖ > ``share`` (default :data:`ACTIVE_SHARE`) · max_k ‖Δv_k‖ (:func:`active_mask`)."""
+        """Burns that fire: ‖Δv_k‖ > ``share`` (default :data:`ACTIVE_SHARE`) · max_k ‖Δv_k‖ (:func:`active_mask`).
+
+        Parameters
+        ----------
+        share : float, optional
+            Fraction of the largest burn's magnitude below which a burn counts as not firing.
+
+        Returns
+        -------
+        burns : tuple of BurnResult
+            The firing burns, in the plan's order.
+        """
         mask = active_mask([b.magnitude for b in self.burns], share)
         return tuple(b for b, on in zip(self.burns, mask) if on)
 
@@ -249,7 +260,14 @@ class Plan:
                 f" total Δv {self.total_dv:.6g} {u}/s, {len(self.constraints)} constraints>")
 
     def summary(self) -> str:
-        """The burn and constraint tables as text (what ``rpoplan solve`` prints)."""
+        """The burn and constraint tables as text (what ``rpoplan solve`` prints).
+
+        Returns
+        -------
+        text : str
+            The scenario and method, the burn table (time s, Δv and magnitude length unit/s, the total), the
+            solver's facts, then the constraint table (target, achieved, residual, unit) and the path checks.
+        """
         from ._text import plan_text
 
         return plan_text(self)
@@ -260,7 +278,14 @@ class Plan:
         return plan_html(self)
 
     def to_dataframe(self):
-        """The burns as a pandas DataFrame (index: burn name; time, dvx, dvy, dvz, magnitude). Needs pandas."""
+        """The burns as a pandas DataFrame (index: burn name; time, dvx, dvy, dvz, magnitude). Needs pandas.
+
+        Returns
+        -------
+        frame : pandas.DataFrame
+            One row per burn indexed by name: ``time`` (s), ``dvx``, ``dvy``, ``dvz`` and ``magnitude`` (length
+            unit/s); ``attrs["length_unit"]`` names the unit.
+        """
         from ._text import require_pandas
 
         pd = require_pandas()
@@ -270,7 +295,15 @@ class Plan:
         return df
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (the schema of ``rpoplan solve --json``, ``docs/json.md``)."""
+        """JSON-ready summary (the schema of ``rpoplan solve --json``, ``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            The scenario's name, units and dynamics, the method, the burns (time s, Δv and magnitude length unit/s,
+            UTC when the scenario has an epoch), the total Δv, the constraints with their residuals, the initial
+            state, the solver's facts and the closest approach.
+        """
         d: dict[str, Any] = {
             "name": self.scenario.name,
             "length_unit": self.scenario.length_unit,
@@ -308,7 +341,20 @@ class Plan:
         return d
 
     def plot(self, path=None, **kwargs):
-        """Draw the plan (:func:`rpoplan.plotting.plot_plan`); returns the matplotlib Figure."""
+        """Draw the plan (:func:`rpoplan.plotting.plot_plan`); returns the matplotlib Figure.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            File to save the figure to.
+        **kwargs
+            Passed to :func:`rpoplan.plotting.plot_plan`.
+
+        Returns
+        -------
+        fig : matplotlib.figure.Figure
+            The plan's figure (the ``fig`` passed in ``kwargs`` when given).
+        """
         from .. import plotting
 
         return plotting.plot_plan(self, path, **kwargs)
