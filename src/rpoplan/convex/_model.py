@@ -108,7 +108,23 @@ class ConvexModel:
         return {"s0": self.s0, "s_c": self.s_c}
 
     def burn_dv(self, name: str):
-        """The Δv vector (3,) of burn ``name`` as a cvxpy expression (scenario units)."""
+        """The Δv vector (3,) of burn ``name`` as a cvxpy expression (scenario units).
+
+        Parameters
+        ----------
+        name : str
+            A burn's name.
+
+        Returns
+        -------
+        dv : cvxpy.Expression, shape (3,)
+            The burn's LVLH Δv, length unit/s (unselected components are 0).
+
+        Raises
+        ------
+        KeyError
+            No burn has that name.
+        """
         names = [b.name for b in self.system.scenario.burns]
         if name not in names:
             from .._errors import suggest
@@ -117,7 +133,18 @@ class ConvexModel:
         return self.dv_burns[names.index(name), :]
 
     def position(self, t: float):
-        """Position r(t) (3,) as a cvxpy expression, ``Pa s0 + Pb dv`` (scenario units)."""
+        """Position r(t) (3,) as a cvxpy expression, ``Pa s0 + Pb dv`` (scenario units).
+
+        Parameters
+        ----------
+        t : float
+            Epoch, s.
+
+        Returns
+        -------
+        r : cvxpy.Expression, shape (3,)
+            The LVLH position at ``t`` (length unit), affine in the burn variable.
+        """
         Pa, Pb = position_maps(self.system.scenario, [t])
         return Pa[0] @ self.s0 + (Pb[0] * self.v_ref) @ self.y
 
@@ -131,6 +158,16 @@ class ConvexModel:
         The denominator is the Cauchy–Schwarz bound of what row i can see, so
         the measure is independent of the row's units and stays meaningful
         for rows whose target and terms are all zero.
+
+        Parameters
+        ----------
+        y : ndarray, shape (m,)
+            Scaled burn components, Δv / ``v_ref``.
+
+        Returns
+        -------
+        residual : ndarray, shape (n_rows,)
+            Each equality row's relative residual, dimensionless.
         """
         return self._relres(self._Bs @ y, float(np.linalg.norm(y)), self._rhs_scaled())
 
@@ -176,6 +213,14 @@ class ConvexModel:
         tol : float
             Accepted relative equality residual after polishing; above it an
             :class:`AccuracyWarning` is issued and ``info["inaccurate"]`` set.
+        verbose : bool
+            Print the back-end's log.
+
+        Returns
+        -------
+        plan : Plan
+            The solved plan (Δv in length unit/s), checked by propagation; ``plan.info`` holds the solver's
+            facts (dual values, primer vector, residuals, fallbacks).
 
         Raises
         ------
@@ -389,7 +434,24 @@ class ConvexModel:
                          objective=objective, solver=name, status=status, info=info)
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
-        """Primer vector and Lawden check for a solution (:func:`._primer.model_primer`, cached per model)."""
+        """Primer vector and Lawden check for a solution (:func:`._primer.model_primer`, cached per model).
+
+        Parameters
+        ----------
+        lam : ndarray, shape (n_rows,)
+            Equality multipliers of the solution (cvxpy sign convention).
+        dv : ndarray, shape (m,)
+            The solved burn components, length unit/s.
+        tol : float
+            Allowed excess of ‖p‖ over 1.
+        samples : int
+            Points of the dense time grid.
+
+        Returns
+        -------
+        history : PrimerHistory
+            The primer vector p(t) on the samples and the burn times, its norms and the Lawden verdict.
+        """
         return model_primer(self, lam, dv, tol=tol, samples=samples)
 
     def resolve(self, s0=None, s_c=None, *, strategy: str = "auto", **solve_options) -> Plan:
@@ -397,6 +459,22 @@ class ConvexModel:
 
         See :func:`rpoplan.convex._resolve.resolve` (strategies ``"auto"``,
         ``"active-set"``, ``"full"``, and what ``plan.info["resolve"]`` records).
+
+        Parameters
+        ----------
+        s0 : array_like, shape (6,), optional
+            New LVLH initial state (length unit, length unit/s); the current one when omitted.
+        s_c : array_like, shape (n_rows,), optional
+            New constraint targets; the current ones when omitted.
+        strategy : {"auto", "active-set", "full"}
+            How to re-solve.
+        **solve_options
+            Passed on to :meth:`solve`.
+
+        Returns
+        -------
+        plan : Plan
+            The plan for the new values, ``plan.info["resolve"]`` recording how it was found.
         """
         return _resolve.resolve(self, s0, s_c, strategy=strategy, **solve_options)
 
@@ -414,6 +492,11 @@ class ConvexModel:
         constraints : sequence of cvxpy.Constraint
         objective : cvxpy.Expression, optional
             Added to the fuel (scalar, convex, in the fuel's units).
+
+        Returns
+        -------
+        model : ConvexModel
+            The extended model; this one is unchanged.
         """
         cons = list(constraints)
         obj = self.problem.objective.args[0] + (objective if objective is not None else 0)
