@@ -101,6 +101,14 @@ class LawBudget:
     initial_impulse: float = 0.0
 
     def to_dict(self) -> dict:
+        """The budget as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``total_dv`` (m/s), ``integrated_u2`` (m²/s³), ``duration`` (s), ``initial_impulse`` (m/s) and ``unit``
+            naming them.
+        """
         return {
             "total_dv": self.total_dv,
             "integrated_u2": self.integrated_u2,

@@ -88,7 +88,27 @@ class OptimalLaw:
 
     @classmethod
     def for_offset(cls, theta: float, omega: float, offset_z: float = 0.0) -> "OptimalLaw":
-        """Law for a docking-port offset with vertical component ``offset_z`` (m)."""
+        """Law for a docking-port offset with vertical component ``offset_z`` (m).
+
+        Parameters
+        ----------
+        theta : float
+            Approach angle, rad.
+        omega : float
+            Mean motion, rad/s.
+        offset_z : float
+            z component of the docking-port offset, m.
+
+        Returns
+        -------
+        law : OptimalLaw
+            The law with c₃ = −offset_z / sin θ (0 on the V-bar).
+
+        Raises
+        ------
+        ScenarioError
+            A nonzero ``offset_z`` on a V-bar approach.
+        """
         th = check_theta(theta)
         s, _ = line_trig(th)
         if offset_z != 0.0 and s == 0.0:
@@ -101,7 +121,18 @@ class OptimalLaw:
         return cls(theta=th, omega=omega, c3=(-offset_z / s if s != 0.0 else 0.0))
 
     def short_span(self, t_go: float) -> bool:
-        """True when eq. (47) through Φ is used for this time to go (a ωΔt < SHORT_SPAN)."""
+        """True when eq. (47) through Φ is used for this time to go (a ωΔt < SHORT_SPAN).
+
+        Parameters
+        ----------
+        t_go : float
+            Time to go, s.
+
+        Returns
+        -------
+        bool
+            The Cayley–Hamilton Φ is used (else the separated-exponential form).
+        """
         return self.ch.a * self.omega * t_go < SHORT_SPAN
 
     def costates(self, r, rdot, t_go, rf, rdotf) -> tuple[float, float]:
@@ -111,6 +142,20 @@ class OptimalLaw:
         whose α_k are free of cancellation there.  Longer spans: the boundary
         solve of the separated-exponential form (``_modal``), which never forms
         e^{+aωΔt}; eq. (47) through Φ_rλ⁻¹ would lose (a − b)ωΔt/ln 10 digits.
+
+        Parameters
+        ----------
+        r, rdot : float
+            Current range (m) and range rate (m/s).
+        t_go : float
+            Time to go, s (> 0).
+        rf, rdotf : float
+            Final range (m) and range rate (m/s).
+
+        Returns
+        -------
+        lam_r, lam_v : float
+            The costates now, m/s³ and m/s² (u_r = −λ_v).
         """
         w = self.omega
         t_go = _check_span(w, t_go, "t_go")
@@ -129,6 +174,20 @@ class OptimalLaw:
 
         u_r = −λ_v(now) with the costates of eq. (47) re-solved from the current
         state (eq. 43); u_t = 2ω ṙ − 3ω² (r − c₃) sinθ cosθ (eq. 35).
+
+        Parameters
+        ----------
+        r, rdot : float
+            Current range (m) and range rate (m/s).
+        t_go : float
+            Time to go, s (> 0).
+        rf, rdotf : float
+            Final range (m) and range rate (m/s).
+
+        Returns
+        -------
+        u_r, u_t : float
+            The commanded radial (along the approach line) and transversal accelerations, m/s².
         """
         _, lam_v = self.costates(r, rdot, t_go, rf, rdotf)
         w = self.omega
@@ -168,7 +227,18 @@ class OptimalLaw:
         return -lam_v, 2 * w * rdot - 3 * w * w * self._sc * (r - self.c3)
 
     def transversal(self, r, rdot):
-        """u_t* of eq. (35) (with the offset shift), m/s²; broadcasts."""
+        """u_t* of eq. (35) (with the offset shift), m/s²; broadcasts.
+
+        Parameters
+        ----------
+        r, rdot : float or array_like
+            Range (m) and range rate (m/s).
+
+        Returns
+        -------
+        u_t : float or ndarray
+            The optimal transversal acceleration, m/s², broadcast over ``r`` and ``rdot``.
+        """
         w = self.omega
         return 2 * w * np.asarray(rdot) - 3 * w * w * self._sc * (np.asarray(r) - self.c3)
 
@@ -207,7 +277,18 @@ class OptimalSolution:
     boundary_residual: float = 0.0
 
     def state(self, t) -> np.ndarray:
-        """[r, v, λ_r, λ_v] at ``t`` (s), shape ``np.shape(t) + (4,)``; r includes c₃ back."""
+        """[r, v, λ_r, λ_v] at ``t`` (s), shape ``np.shape(t) + (4,)``; r includes c₃ back.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start, s.
+
+        Returns
+        -------
+        x : ndarray, shape ``np.shape(t) + (4,)``
+            Range (m), range rate (m/s), λ_r (m/s³) and λ_v (m/s²) at each time.
+        """
         t = np.asarray(t, dtype=float)
         w = self.law.omega
         if self.arc is None:
@@ -218,13 +299,48 @@ class OptimalSolution:
         return X
 
     def range(self, t):
+        """The range r(t) of the optimal trajectory.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start, s.
+
+        Returns
+        -------
+        r : ndarray
+            Range at each time, m, shaped as ``t``.
+        """
         return self.state(t)[..., 0]
 
     def range_rate(self, t):
+        """The range rate ṙ(t) of the optimal trajectory.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start, s.
+
+        Returns
+        -------
+        rdot : ndarray
+            Range rate at each time, m/s, shaped as ``t``.
+        """
         return self.state(t)[..., 1]
 
     def controls(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """(u_r*(t), u_t*(t)), m/s² (eqs. 48 corrected and 35)."""
+        """(u_r*(t), u_t*(t)), m/s² (eqs. 48 corrected and 35).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start, s.
+
+        Returns
+        -------
+        u_r, u_t : ndarray
+            Radial and transversal accelerations at each time, m/s², shaped as ``t``.
+        """
         X = self.state(t)
         return -X[..., 3], self.law.transversal(X[..., 0], X[..., 1])
 

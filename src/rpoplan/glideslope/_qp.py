@@ -162,6 +162,14 @@ class QPResult:
     feasibility: float = 0.0
 
     def to_dict(self) -> dict:
+        """The result's scalars as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``predicted_error``, ``allowed_deviation`` and ``relative_error`` (dimensionless), ``n``, ``solver``,
+            ``status``, ``objective`` and ``closed_form_objective`` (``unit``: m²/s³) and ``max_u_error`` (m/s²).
+        """
         return {
             "predicted_error": self.predicted_error,
             "allowed_deviation": self.allowed_deviation,

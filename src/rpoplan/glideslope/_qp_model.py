@@ -124,6 +124,15 @@ class ModelQPResult:
     info: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
+        """The result's scalars as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``n``, ``solver``, ``status``, ``dynamics``, ``eccentricity``, the objectives ``objective``,
+            ``half_steps_objective`` and ``richardson_objective`` (m²/s³), ``estimated_error``, ``total_dv`` (m/s),
+            ``max_offline`` (m), ``closed_form_check`` (None), ``label`` and ``unit`` naming the units.
+        """
         return {
             "n": self.n, "solver": self.solver, "status": self.status, "dynamics": self.dynamics,
             "eccentricity": self.eccentricity, "objective": self.objective, "half_steps_objective": self.half_objective,

@@ -192,21 +192,54 @@ class RpopReference:
     offset_z: float = 0.0
 
     def range(self, t):
-        """r(t), m (eq. 12 or 24)."""
+        """r(t), m (eq. 12 or 24).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start of the approach, s.
+
+        Returns
+        -------
+        r : ndarray
+            Nominal range along the approach line at ``t``, m, shaped as ``t``.
+        """
         t = np.asarray(t, dtype=float)
         if self.m == 0.0:
             return self.r0 + self.rdot0 * t
         return self.c1 * np.cosh(self.m * t) + self.c2 * np.sinh(self.m * t) + self.c3
 
     def range_rate(self, t):
-        """ṙ(t), m/s."""
+        """ṙ(t), m/s.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start of the approach, s.
+
+        Returns
+        -------
+        rdot : ndarray
+            Nominal range rate at ``t``, m/s, shaped as ``t`` (negative while closing).
+        """
         t = np.asarray(t, dtype=float)
         if self.m == 0.0:
             return np.full_like(t, self.rdot0)
         return self.m * (self.c1 * np.sinh(self.m * t) + self.c2 * np.cosh(self.m * t))
 
     def transversal_accel(self, t):
-        """u_t(t) on the nominal, eq. (9), m/s²."""
+        """u_t(t) on the nominal, eq. (9), m/s².
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time since the start of the approach, s.
+
+        Returns
+        -------
+        u_t : ndarray
+            The transversal acceleration that holds the nominal on the approach line, m/s², shaped as ``t``.
+        """
         return required_transversal_accel(self.theta, self.omega, self.range(t), self.range_rate(t), self.offset_z)
 
 

@@ -188,6 +188,20 @@ class CayleyHamilton:
 
     @classmethod
     def from_angle(cls, theta: float, omega: float) -> "CayleyHamilton":
+        """The eigenvalue magnitudes, powers of A and Vandermonde inverse of one approach.
+
+        Parameters
+        ----------
+        theta : float
+            Approach angle, rad.
+        omega : float
+            Mean motion, rad/s.
+
+        Returns
+        -------
+        ch : CayleyHamilton
+            The checked θ and ω with a, b, I…A³ and Λ⁻¹ (read-only; the confluent row when b = 0, V-bar).
+        """
         th = check_theta(theta)
         w = check_omega(omega)
         A = state_costate_matrix(th, w)
@@ -210,6 +224,16 @@ class CayleyHamilton:
 
         Same formulas as :func:`ch_coefficients`; no array overhead, for the
         per-call guidance path.
+
+        Parameters
+        ----------
+        dt : float
+            Time span, s.
+
+        Returns
+        -------
+        alphas : tuple of 4 float
+            α₀ (dimensionless), α₁ (s), α₂ (s²), α₃ (s³) with Φ(Δt) = Σ α_k A^k.
         """
         a, b, w = self.a, self.b, self.omega
         x = w * dt
@@ -225,7 +249,19 @@ class CayleyHamilton:
         return (a * a * ch_b - b * b * ch_a) / d, (a * a * S_b - b * b * S_a) / d / w, a2 / (w * w), a3 / w**3
 
     def top_blocks(self, dt: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """Φ_rr(Δt) and Φ_rλ(Δt) (eq. 46) as row-major 4-tuples, pure Python."""
+        """Φ_rr(Δt) and Φ_rλ(Δt) (eq. 46) as row-major 4-tuples, pure Python.
+
+        Parameters
+        ----------
+        dt : float
+            Time span, s.
+
+        Returns
+        -------
+        phi_rr, phi_rl : tuple of 4 float
+            The 2 × 2 blocks of Φ(Δt) mapping (r, v) and (λ_r, λ_v) to (r, v), each (row 0, col 0), (0, 1),
+            (1, 0), (1, 1).
+        """
         al = self.alphas_scalar(dt)
         P = self._top
         rows = [sum(al[k] * P[k][i] for k in range(4)) for i in range(8)]
@@ -241,13 +277,35 @@ class CayleyHamilton:
         return cache
 
     def alphas(self, dt) -> np.ndarray:
-        """Dimensional α_k(Δt) of eq. (52), shape ``np.shape(dt) + (4,)``."""
+        """Dimensional α_k(Δt) of eq. (52), shape ``np.shape(dt) + (4,)``.
+
+        Parameters
+        ----------
+        dt : float or array_like
+            Time spans, s.
+
+        Returns
+        -------
+        alphas : ndarray, shape ``np.shape(dt) + (4,)``
+            α₀ (dimensionless), α₁ (s), α₂ (s²), α₃ (s³) per span.
+        """
         w = self.omega
         al = ch_coefficients(self.a, self.b, w * np.asarray(dt, dtype=float))
         return al / np.array([1.0, w, w * w, w**3])
 
     def alphas_vandermonde(self, dt) -> np.ndarray:
-        """α_k(Δt) by eq. (56) literally: α = Λ⁻¹ e^{λΔt} (ill-conditioned for small ωΔt)."""
+        """α_k(Δt) by eq. (56) literally: α = Λ⁻¹ e^{λΔt} (ill-conditioned for small ωΔt).
+
+        Parameters
+        ----------
+        dt : float or array_like
+            Time spans, s.
+
+        Returns
+        -------
+        alphas : ndarray, shape ``np.shape(dt) + (4,)``
+            α₀ … α₃ per span, dimensional as in :meth:`alphas` (a reference for it, not for use at small ωΔt).
+        """
         w = self.omega
         x = np.atleast_1d(np.asarray(dt, dtype=float)) * w
         lam = np.array([self.a, -self.a, self.b, -self.b])
@@ -258,7 +316,25 @@ class CayleyHamilton:
         return (al / np.array([1.0, w, w * w, w**3])).reshape(np.shape(dt) + (4,))
 
     def stm(self, dt, *, method: str = "cayley-hamilton") -> np.ndarray:
-        """Φ(Δt) = Σ α_k A^k (eq. 52), shape ``np.shape(dt) + (4, 4)``."""
+        """Φ(Δt) = Σ α_k A^k (eq. 52), shape ``np.shape(dt) + (4, 4)``.
+
+        Parameters
+        ----------
+        dt : float or array_like
+            Time spans, s.
+        method : {"cayley-hamilton", "vandermonde"}
+            How the α_k are formed.
+
+        Returns
+        -------
+        phi : ndarray, shape ``np.shape(dt) + (4, 4)``
+            The transition matrix of x = [r, v, λ_r, λ_v] over each span.
+
+        Raises
+        ------
+        ScenarioError
+            An unknown ``method``.
+        """
         if method == "cayley-hamilton":
             al = self.alphas(dt)
         elif method == "vandermonde":
