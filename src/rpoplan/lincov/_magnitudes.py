@@ -84,10 +84,34 @@ class MagnitudeStats:
     exact: bool
 
     def quantile(self, level: float) -> float:
-        """The percentile at ``level`` (one of :attr:`levels`)."""
+        """The percentile at ``level`` (one of :attr:`levels`).
+
+        Parameters
+        ----------
+        level : float
+            A percentile level, %, one of :attr:`levels`.
+
+        Returns
+        -------
+        value : float
+            The magnitude's percentile at that level, length unit/s.
+
+        Raises
+        ------
+        ValueError
+            ``level`` is not among :attr:`levels`.
+        """
         return self.quantiles[self.levels.index(level)]
 
     def to_dict(self) -> dict[str, Any]:
+        """The statistics as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``nominal``, ``mean``, ``mean_error``, ``std`` and ``std_error`` (length unit/s), ``exact``, and
+            ``percentiles``: per level its ``level`` (%), ``value``, ``error``, ``lower`` and ``upper``.
+        """
         return {
             "nominal": self.nominal, "mean": self.mean, "mean_error": self.mean_error, "std": self.std,
             "std_error": self.std_error, "exact": self.exact,

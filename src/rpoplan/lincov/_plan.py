@@ -92,6 +92,14 @@ class Stage:
     gain: np.ndarray = field(repr=False)
 
     def to_dict(self) -> dict:
+        """The stage as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``burn``, ``constraints`` and ``unreachable`` (lists of labels), ``unknowns``, ``rank``,
+            ``condition_number`` and ``least_squares``.
+        """
         return {"burn": self.burn, "constraints": list(self.constraints), "unreachable": list(self.unreachable),
                 "unknowns": self.unknowns, "rank": self.rank, "condition_number": self.condition_number,
                 "least_squares": self.least_squares}
@@ -169,13 +177,36 @@ class GuidedPlan:
 
     def burn_gain(self, k: int) -> np.ndarray:
         """Burn k's component deviations per unit navigated state deviation at the burn that targets it:
-        stage k's gain (closed loop) or stage 1's rows for burn k (open loop)."""
+        stage k's gain (closed loop) or stage 1's rows for burn k (open loop).
+
+        Parameters
+        ----------
+        k : int
+            Burn index, 0-based.
+
+        Returns
+        -------
+        gain : ndarray, shape (m_k, 6)
+            Deviation of each of burn k's selected components (length unit/s) per unit deviation of the navigated
+            LVLH state (1/s on positions, 1 on velocities).
+        """
         if self.guidance == "closed-loop":
             return self.stages[k].gain
         return self.open_gain[self.col_burn == k]
 
     def components(self, k: int) -> np.ndarray:
-        """Axes of burn k's selected components."""
+        """Axes of burn k's selected components.
+
+        Parameters
+        ----------
+        k : int
+            Burn index, 0-based.
+
+        Returns
+        -------
+        axes : ndarray of int, shape (m_k,)
+            The LVLH axes (0 = x, 1 = y, 2 = z) of burn k's selected components, in column order.
+        """
         return self.col_axis[self.col_burn == k]
 
 

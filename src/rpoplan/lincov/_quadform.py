@@ -208,6 +208,20 @@ class NormDistribution:
         Along t the saddle point y(t) = (log M)'(t) and the bound −t y + log M(t)
         are monotone, so bisection on t finds where the bound equals log eps; the
         end kept is the one on the safe side (bound ≤ eps), to 0.1 % in τ.
+
+        Parameters
+        ----------
+        eps : array_like
+            Tail probabilities, in (0, 1).
+        upper : bool
+            The upper tail (else the lower).
+        smooth : float
+            τ, the standard deviation of the smoothing term X ~ N(0, 1) added to Q = ‖x‖².
+
+        Returns
+        -------
+        y : ndarray
+            One Chernoff point of W per eps, in the units of ‖x‖² (c₀ for a degenerate distribution).
         """
         eps = np.atleast_1d(np.asarray(eps, dtype=float))
         if self.degenerate:
@@ -230,7 +244,22 @@ class NormDistribution:
         return y if (upper or smooth > 0) else np.maximum(y, self.c0)
 
     def tail_point(self, eps: float, upper: bool, smooth: float = 0.0) -> float:
-        """:meth:`tail_points` of one eps."""
+        """:meth:`tail_points` of one eps.
+
+        Parameters
+        ----------
+        eps : float
+            Tail probability, in (0, 1).
+        upper : bool
+            The upper tail (else the lower).
+        smooth : float
+            τ of the smoothed variable W = Q + τX.
+
+        Returns
+        -------
+        y : float
+            The Chernoff point, in the units of ‖x‖².
+        """
         return float(self.tail_points([eps], upper, smooth)[0])
 
     # ------------------------------------------------------------------ truncation
@@ -376,6 +405,8 @@ class NormDistribution:
         Parameters
         ----------
         x : array_like
+        eps : float
+            Bound on the error of the series (aliasing + truncation).
 
         Returns
         -------

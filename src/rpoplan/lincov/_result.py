@@ -130,7 +130,23 @@ class LinCovResult:
 
     @classmethod
     def from_factors(cls, plan, dispersion, fac: dict) -> LinCovResult:
-        """Assemble the result from :func:`rpoplan.lincov._covariance.propagate`'s factors."""
+        """Assemble the result from :func:`rpoplan.lincov._covariance.propagate`'s factors.
+
+        Parameters
+        ----------
+        plan : GuidedPlan
+            The nominal plan and its stage gains.
+        dispersion : Dispersion
+            The initial-state dispersion and error models.
+        fac : dict
+            The square-root factors and means that ``propagate`` returns.
+
+        Returns
+        -------
+        result : LinCovResult
+            The Δv, state and constraint means and covariances (length unit, length unit/s), with a
+            :class:`LinCovWarning` issued for each burn whose executed Δv is markedly non-Gaussian.
+        """
         import warnings as _w
 
         def cov(M):
@@ -205,6 +221,11 @@ class LinCovResult:
     def magnitudes(self, levels=LEVELS) -> tuple[list[MagnitudeStats], MagnitudeStats]:
         """Per-burn (exact) and total (bracketed) magnitude statistics at ``levels`` (%).
 
+        Parameters
+        ----------
+        levels : sequence of float
+            Percentile levels, %.
+
         Returns
         -------
         burns : list of MagnitudeStats
@@ -224,12 +245,28 @@ class LinCovResult:
         return burns, total
 
     def magnitude_distribution(self, k: int):
-        """The :class:`~rpoplan.lincov._quadform.NormDistribution` of burn k's ‖Δv‖ (densities for figures)."""
+        """The :class:`~rpoplan.lincov._quadform.NormDistribution` of burn k's ‖Δv‖ (densities for figures).
+
+        Parameters
+        ----------
+        k : int
+            Burn index, 0-based.
+
+        Returns
+        -------
+        distribution : NormDistribution
+            The distribution of burn k's executed ‖Δv‖ (length unit/s).
+        """
         self.magnitudes()
         return self.__dict__["_mag_cache"][tuple(LEVELS)][2][k]
 
     def budget(self, level: float = BUDGET_LEVEL) -> list[BudgetRow]:
         """The Δv budget at ``level`` (%), one row per burn and the total, as mission designers quote it.
+
+        Parameters
+        ----------
+        level : float
+            Percentile level, %.
 
         Returns
         -------
@@ -250,12 +287,33 @@ class LinCovResult:
         """True-state covariance at each epoch of ``times`` (s, ≥ t₀), (n, 6, 6).
 
         At a burn's epoch the post-burn state is meant; between burns ``Φ(t, t_k) P(t_k⁺) Φᵀ``.
+
+        Parameters
+        ----------
+        times : array_like, shape (n,)
+            Epochs, s, at or after t₀.
+
+        Returns
+        -------
+        covariance : ndarray, shape (n, 6, 6)
+            The LVLH true-state covariance at each epoch (length unit², length unit²/s, (length unit/s)²).
         """
         M = self._state_factor(times)
         return M @ np.swapaxes(M, -1, -2)
 
     def nominal_state(self, times) -> np.ndarray:
-        """The nominal trajectory at each epoch of ``times``, (n, 6) (post-burn at a burn's epoch)."""
+        """The nominal trajectory at each epoch of ``times``, (n, 6) (post-burn at a burn's epoch).
+
+        Parameters
+        ----------
+        times : array_like, shape (n,)
+            Epochs, s.
+
+        Returns
+        -------
+        states : ndarray, shape (n, 6)
+            The nominal LVLH state at each epoch (length unit, length unit/s).
+        """
         plan = self.plan
         t = np.atleast_1d(np.asarray(times, dtype=float))
         k = np.searchsorted(plan.times, t, side="right") - 1
@@ -289,6 +347,13 @@ class LinCovResult:
             Percentile levels, %.
         grid : array_like, optional
             Epochs (s) at which to add the true-state covariance.
+
+        Returns
+        -------
+        data : dict
+            The scenario's name, unit and guidance, per burn its nominal Δv, mean, covariances and magnitude
+            statistics, the total, the budget, the constraints' statistics, the initial and arrival covariances, the
+            stages, the warnings and the ``grid`` when asked; arrays as nested lists, non-finite values as null.
         """
         burns, total = self.magnitudes(tuple(sorted(set(levels) | {BUDGET_LEVEL})))
         doc = {
