@@ -150,6 +150,15 @@ class ComparisonRow:
         return self.result.key
 
     def to_dict(self) -> dict:
+        """The row as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            The back-end's ``solver``, ``status``, ``raw_status``, ``objective``, ``iterations`` and ``time_s``
+            (s); the measured ``objective_error``, ``max_residual`` with ``residual_unit`` and ``residual_row``,
+            ``relative_residual`` and ``solution_distance``; ``agrees``, ``reason`` and the ``tolerance`` applied.
+        """
         r = self.result
         return {
             "solver": r.key,
@@ -232,7 +241,23 @@ class Comparison:
         return [r for r in self.rows if r.agrees is False]
 
     def row(self, solver: str) -> ComparisonRow:
-        """The row of ``"interface:name"`` (or a bare name, cvxpy first)."""
+        """The row of ``"interface:name"`` (or a bare name, cvxpy first).
+
+        Parameters
+        ----------
+        solver : str
+            ``"interface:name"`` or a bare back-end name, any case.
+
+        Returns
+        -------
+        row : ComparisonRow
+            That back-end's row (for a bare name, the first one listed, cvxpy's before qpsolvers').
+
+        Raises
+        ------
+        KeyError
+            No row has that back-end (the message lists the rows).
+        """
         for r in self.rows:
             if r.solver.lower() == solver.lower():
                 return r
@@ -242,6 +267,14 @@ class Comparison:
         raise KeyError(f"no row for {solver!r}; rows: {', '.join(r.solver for r in self.rows)}")
 
     def to_dict(self) -> dict:
+        """The comparison as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``scenario``, ``formulation`` (kind, method, problem class, variables, objective unit), ``reference``
+            (label, ok, objective, error, allowances), ``all_agree`` and ``rows`` (each :meth:`ComparisonRow.to_dict`).
+        """
         f, ref = self.formulation, self.reference
         return {
             "scenario": f.name,
@@ -260,7 +293,14 @@ class Comparison:
         }
 
     def table(self) -> str:
-        """Text table, one line per back-end, with the reasons of disagreements below it."""
+        """Text table, one line per back-end, with the reasons of disagreements below it.
+
+        Returns
+        -------
+        text : str
+            The formulation and reference, one line per back-end (status, objective, errors, residual with its
+            unit, distance, iterations, time in s, verdict), the count that agree, and the reasons below.
+        """
         f, ref = self.formulation, self.reference
         head = (
             f"{f.name}  [{f.kind}, {f.problem_class}, {f.n_variables} variables]\n"

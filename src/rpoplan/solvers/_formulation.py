@@ -176,22 +176,88 @@ class Formulation:
 
     # -- to be provided by subclasses ------------------------------------
     def cvxpy_problem(self) -> CvxpyProblem:  # pragma: no cover - abstract
+        """The problem posed for the cvxpy back-ends.
+
+        Returns
+        -------
+        problem : CvxpyProblem
+            The cvxpy problem with its solution and multiplier accessors.
+        """
         raise NotImplementedError
 
     def qp_problem(self) -> QPData:  # pragma: no cover - abstract
+        """The problem posed for qpsolvers (``"qpsolvers"`` in :attr:`interfaces`).
+
+        Returns
+        -------
+        data : QPData
+            The sparse QP with the maps from its variable and multipliers to the formulation's.
+        """
         raise NotImplementedError
 
     def objective(self, x) -> float:  # pragma: no cover - abstract
+        """The objective at a solution, recomputed from it.
+
+        Parameters
+        ----------
+        x : array_like
+            A solution in the formulation's variable (see :attr:`BackendResult.x`).
+
+        Returns
+        -------
+        value : float
+            The objective, in :attr:`objective_unit`.
+        """
         raise NotImplementedError
 
     def residuals(self, x) -> tuple[np.ndarray, tuple[str, ...], tuple[str, ...]]:  # pragma: no cover
-        """(values, row labels, row units): equality residuals and inequality violations."""
+        """(values, row labels, row units): equality residuals and inequality violations.
+
+        Parameters
+        ----------
+        x : array_like
+            A solution in the formulation's variable.
+
+        Returns
+        -------
+        values : ndarray
+            Equality residuals (signed) and inequality violations (> 0 where broken), each in its row's unit.
+        labels, units : tuple of str
+            Each row's label and unit.
+        """
         raise NotImplementedError
 
     def relative_residuals(self, x) -> np.ndarray:  # pragma: no cover - abstract
+        """The residuals of a solution, each relative to what its row can see.
+
+        Parameters
+        ----------
+        x : array_like
+            A solution in the formulation's variable.
+
+        Returns
+        -------
+        residuals : ndarray
+            |residual_i| over the Cauchy–Schwarz bound of row i, dimensionless.
+        """
         raise NotImplementedError
 
     def distance(self, x, ref: Reference) -> float:  # pragma: no cover - abstract
+        """The distance of a solution from the reference's.
+
+        Parameters
+        ----------
+        x : array_like
+            A solution in the formulation's variable.
+        ref : Reference
+            The reference it is measured against.
+
+        Returns
+        -------
+        distance : float
+            Relative, dimensionless: ‖x − x_ref‖ / ‖x_ref‖ (glideslope: the control's largest error over its
+            largest value).
+        """
         raise NotImplementedError
 
     def _reference(self) -> Reference:  # pragma: no cover - abstract
@@ -203,7 +269,13 @@ class Formulation:
         raise NotImplementedError
 
     def reference(self) -> Reference:
-        """The reference solution (computed once)."""
+        """The reference solution (computed once).
+
+        Returns
+        -------
+        reference : Reference
+            The solution every back-end is compared with, with its computing time in ``time_s`` (s).
+        """
         ref = self.__dict__.get("_ref")
         if ref is None:
             t = time.perf_counter()
@@ -213,7 +285,18 @@ class Formulation:
         return ref
 
     def accepts(self, backend) -> bool:
-        """True when ``backend`` (a :class:`~rpoplan.solvers.Backend`) can take this formulation."""
+        """True when ``backend`` (a :class:`~rpoplan.solvers.Backend`) can take this formulation.
+
+        Parameters
+        ----------
+        backend : Backend
+            A registered back-end.
+
+        Returns
+        -------
+        bool
+            The back-end's interface can pose this formulation and it solves its problem class.
+        """
         return backend.interface in self.interfaces and backend.accepts(self.problem_class)
 
     def __repr__(self) -> str:

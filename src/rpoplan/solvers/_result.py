@@ -86,23 +86,52 @@ class BackendResult:
 
         See :meth:`Formulation.residuals`; ``labels`` and ``units`` of the rows
         are given by :meth:`Formulation.residual_rows`.
+
+        Returns
+        -------
+        residuals : ndarray, shape (n_rows,)
+            Equality residuals (signed) then inequality violations (> 0 where broken), e.g. length unit, length
+            unit/s.
         """
         self._need_x()
         return self.formulation.residuals(self.x)[0]
 
     def primal_residual(self) -> float:
-        """Largest constraint residual, in the unit of its row (see :meth:`residuals`)."""
+        """Largest constraint residual, in the unit of its row (see :meth:`residuals`).
+
+        Returns
+        -------
+        residual : float
+            max |residual_i| over the rows (0 without rows), in the unit of the row where it occurs.
+        """
         r = self.residuals()
         return float(np.max(np.abs(r))) if r.size else 0.0
 
     def relative_residual(self) -> float:
-        """Largest unit-free residual (see :meth:`Formulation.relative_residuals`)."""
+        """Largest unit-free residual (see :meth:`Formulation.relative_residuals`).
+
+        Returns
+        -------
+        residual : float
+            The largest relative residual over the rows, dimensionless (0 without rows).
+        """
         self._need_x()
         r = self.formulation.relative_residuals(self.x)
         return float(np.max(r)) if r.size else 0.0
 
     def is_optimal(self, eps: float | None = None) -> bool:
-        """Optimal status and relative residual ≤ ``eps`` (default: the back-end's tolerance)."""
+        """Optimal status and relative residual ≤ ``eps`` (default: the back-end's tolerance).
+
+        Parameters
+        ----------
+        eps : float, optional
+            Largest accepted relative residual; the back-end's tolerance for this problem class when omitted.
+
+        Returns
+        -------
+        bool
+            A solution was found, its status is ``"optimal"`` and its relative residual is at most ``eps``.
+        """
         if not self.found or self.status != "optimal":
             return False
         if eps is None:
@@ -123,7 +152,14 @@ class BackendResult:
             )
 
     def to_dict(self) -> dict:
-        """JSON-ready summary (no arrays)."""
+        """JSON-ready summary (no arrays).
+
+        Returns
+        -------
+        data : dict
+            ``solver`` (``interface:name``), ``status``, ``raw_status``, ``objective`` (the formulation's unit),
+            ``iterations``, ``time_s`` (s) and ``error``.
+        """
         return {
             "solver": self.key,
             "status": self.status,
