@@ -32,7 +32,13 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser (subcommands listed; each adds its options when it is selected)."""
+    """The top-level parser (subcommands listed; each adds its options when it is selected).
+
+    Returns
+    -------
+    parser : argparse.ArgumentParser
+        The ``rpoplan`` parser with ``--version`` and one bare sub-parser per subcommand.
+    """
     from .._version import __version__
 
     parser = argparse.ArgumentParser(
@@ -63,7 +69,19 @@ def subcommand_parser(name: str) -> tuple[argparse.ArgumentParser, object]:
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``rpoplan`` command; returns the exit code."""
+    """Entry point of the ``rpoplan`` command; returns the exit code.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after the program name; ``sys.argv[1:]`` when omitted.
+
+    Returns
+    -------
+    code : int
+        The exit status: the subcommand's (0 on success), 2 on an rpoplan error or a missing subcommand, 130
+        when interrupted.
+    """
     from .._errors import RpoplanError
 
     argv = sys.argv[1:] if argv is None else list(argv)

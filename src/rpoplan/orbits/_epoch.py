@@ -65,7 +65,24 @@ def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True, dig
     """``YYYY-MM-DDThh:mm:ss.ffffffZ`` of the instant ``seconds`` after ``epoch`` (CCSDS wants no ``Z``).
 
     ``digits`` decimals of the second: beyond 6 (a datetime's microseconds) the fraction comes from the float
-    ``seconds`` itself, so an ephemeris line's epoch is the sample's time to ~1e-12 s (8e-12 km at LEO speed)."""
+    ``seconds`` itself, so an ephemeris line's epoch is the sample's time to ~1e-12 s (8e-12 km at LEO speed).
+
+    Parameters
+    ----------
+    epoch : datetime.datetime
+        The scenario's UTC epoch (t = 0).
+    seconds : float
+        Offset from ``epoch``, s.
+    z : bool
+        End with ``Z`` (False for CCSDS files).
+    digits : int
+        Decimals of the second (0: none).
+
+    Returns
+    -------
+    text : str
+        The ISO 8601 UTC instant.
+    """
     whole = math.floor(seconds)
     frac = round((seconds - whole) + epoch.microsecond * 1e-6, digits)
     if frac >= 1.0:

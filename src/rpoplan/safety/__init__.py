@@ -39,6 +39,11 @@ def assess(plan) -> None:
     Sets ``keep_out`` (a tuple of :class:`KeepOutCheck`) and ``safety`` (a
     :class:`SafetyReport`); the plan is reported as it is (an exact plan that
     enters a zone is a finding, printed and in ``--json``, not an error).
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan to check; its ``info`` is updated in place.
     """
     ext = plan.scenario.extensions
     zones = ext.get("keep_out", ())

@@ -67,6 +67,15 @@ class AbortCase:
         return f"{self.burn} {'missed' if self.kind == 'missed' else 'then drift'}"
 
     def to_dict(self) -> dict:
+        """The failure case as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``burn``, ``kind``, ``from`` and ``to`` (s), ``range`` (length unit) and ``time`` (s) of the closest
+            approach, ``safe``, the worst ``zone`` with its ``margin`` (length unit) and ``margin_time`` (s), and
+            ``proven`` (every zone's bound holds).
+        """
         w = self.worst
         return {"burn": self.burn, "kind": self.kind, "from": self.start, "to": self.end, "range": self.range,
                 "time": self.time, "safe": self.safe, "zone": w.label, "margin": w.margin, "margin_time": w.time,
@@ -100,6 +109,19 @@ class SafetyReport:
         return tuple(c for c in self.cases if not c.safe)
 
     def verdict(self, unit: str) -> str:
+        """One line: safe with the smallest margin, or the first failing case.
+
+        Parameters
+        ----------
+        unit : str
+            The scenario's length unit, printed with the margins.
+
+        Returns
+        -------
+        line : str
+            ``safe over … s: smallest margin …`` naming the case, zone and epoch, or ``NOT safe: …`` naming the first
+            failing case, the zone it enters and the number of failing cases.
+        """
         if self.safe:
             c = min(self.cases, key=lambda c: c.worst.margin)
             return (f"safe over {self.horizon:.6g} s: smallest margin {sig(c.worst.margin)} {unit} ({c.label},"
@@ -109,6 +131,19 @@ class SafetyReport:
                 f" {sig(f.worst.margin)} {unit}); {len(self.failing)} failing case(s)")
 
     def text_lines(self, unit: str) -> list[str]:
+        """The report as text: the verdict, then a table of the failure cases.
+
+        Parameters
+        ----------
+        unit : str
+            The scenario's length unit, printed with the ranges and margins.
+
+        Returns
+        -------
+        lines : list of str
+            The verdict line, the table header, and one line per case (closest range and epoch, worst zone margin
+            and epoch, ``UNSAFE`` when it fails).
+        """
         out = [f"\npassive safety: {self.verdict(unit)}"]
         w = max(len(c.label) for c in self.cases)
         out.append(f"{'failure case'.ljust(w)} {'min range':>12} {'at [s]':>11} {'zone margin':>12} {'at [s]':>11}"
@@ -120,12 +155,34 @@ class SafetyReport:
         return out
 
     def to_dict(self) -> dict:
+        """The report as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``horizon`` (s), ``safe``, ``rounds`` and ``cases`` (each :meth:`AbortCase.to_dict`).
+        """
         return {"horizon": self.horizon, "safe": self.safe, "rounds": self.rounds,
                 "cases": [c.to_dict() for c in self.cases]}
 
 
 def abort_cases(plan, spec) -> list[tuple[str, str, float, np.ndarray]]:
-    """(burn, kind, t_k, s_k) of every failure case: the state each drift starts from (module docstring)."""
+    """(burn, kind, t_k, s_k) of every failure case: the state each drift starts from (module docstring).
+
+    Parameters
+    ----------
+    plan : Plan
+        The plan whose burns may fail.
+    spec : SafetySpec
+        The scenario's ``[safety]`` table (``after_burns`` adds the drifts after each burn).
+
+    Returns
+    -------
+    cases : list of (str, str, float, ndarray)
+        For each firing burn, in time order: its name, ``"missed"`` and its epoch t_k (s) with the LVLH state
+        just before it, then, with ``after_burns``, ``"after"`` with the state just after it (length unit,
+        length unit/s).
+    """
     post = plan.trajectory(times=np.array([b.time for b in plan.burns], dtype=float)).states
     out = []
     for b, s in zip(plan.burns, post):
@@ -140,7 +197,22 @@ def abort_cases(plan, spec) -> list[tuple[str, str, float, np.ndarray]]:
 
 
 def drift_states(model, t_k: float, s_k: np.ndarray):
-    """The free drift s(t) = Φ(t, t_k) s_k as a function of epochs."""
+    """The free drift s(t) = Φ(t, t_k) s_k as a function of epochs.
+
+    Parameters
+    ----------
+    model : RelativeModel
+        The relative dynamics.
+    t_k : float
+        Epoch the drift starts at, s.
+    s_k : ndarray, shape (6,)
+        LVLH state at ``t_k`` (length unit, length unit/s).
+
+    Returns
+    -------
+    states : callable
+        ``states(times)`` gives the drifting LVLH states at ``times`` (s), shape ``np.shape(times) + (6,)``.
+    """
     return lambda times: model.stm(np.asarray(times, dtype=float), t_k) @ s_k
 
 

@@ -74,6 +74,14 @@ class EIVectors:
     guaranteed: float
 
     def to_dict(self) -> dict:
+        """The arc's e/i vectors as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``from`` and ``to`` (s), ``da``, ``dlambda``, ``de`` and ``di`` (dimensionless), ``angle_deg`` (deg or
+            None) and ``guaranteed`` (length unit).
+        """
         return {"from": self.start, "to": self.end, "da": self.da, "dlambda": self.dlambda,
                 "de": [float(v) for v in self.de], "di": [float(v) for v in self.di], "angle_deg": self.angle,
                 "guaranteed": self.guaranteed}

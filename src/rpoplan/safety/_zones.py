@@ -87,12 +87,31 @@ class KeepOutCheck:
         return self.bound <= self.tol
 
     def to_dict(self) -> dict:
+        """The zone's check as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``label``, ``from`` and ``to`` (s), ``factor`` (dimensionless), ``margin`` (length unit), ``time`` (s),
+            ``bound``, ``proven`` and ``ok``.
+        """
         return {"label": self.label, "from": self.interval[0], "to": self.interval[1], "factor": self.factor,
                 "margin": self.margin, "time": self.time, "bound": self.bound, "proven": self.proven, "ok": self.ok}
 
 
 def plan_end(plan) -> float:
-    """The end of a plan's horizon, s: its last burn or constraint epoch (:func:`rpoplan.plans.horizon_end`)."""
+    """The end of a plan's horizon, s: its last burn or constraint epoch (:func:`rpoplan.plans.horizon_end`).
+
+    Parameters
+    ----------
+    plan : Plan
+        A plan.
+
+    Returns
+    -------
+    t_end : float
+        The latest burn or constraint epoch of its scenario, s.
+    """
     return horizon_end(plan.scenario)
 
 
