@@ -111,7 +111,14 @@ class LinearComparison:
         return [r for r in self.rows if not r.agree]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready (strict)."""
+        """JSON-ready (strict).
+
+        Returns
+        -------
+        data : dict
+            ``agree``, ``alpha``, ``z``, ``samples``, ``guidance``, the number of ``figures``, the labels of the
+            ``disagreements`` and every row's fields in ``rows``.
+        """
         return json_safe({
             "agree": self.agree, "alpha": self.alpha, "z": self.z, "samples": self.samples,
             "guidance": self.lincov.guidance, "figures": len(self.rows),

@@ -79,6 +79,14 @@ class DvStats:
     percentile_error: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
+        """The statistics as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``count``, ``mean``, ``std``, ``min``, ``max``, ``p50``, ``p95``, ``p99`` and ``percentile_error``
+            (length unit/s).
+        """
         # An undefined statistic (NaN: no successful sample, std of one) becomes null.
         return json_safe(dict(self.__dict__))
 
@@ -139,7 +147,28 @@ class ApproachStats:
 
     @classmethod
     def of(cls, values: np.ndarray, arcs, n_unproven: int, unproven, length_unit: str) -> ApproachStats:
-        """The statistics of per-sample values (4, n): range, epoch, bound, 1.0 where proven (NaN: failed)."""
+        """The statistics of per-sample values (4, n): range, epoch, bound, 1.0 where proven (NaN: failed).
+
+        Parameters
+        ----------
+        values : ndarray, shape (4, n)
+            Per sample: minimum range (length unit), its epoch (s), the proven lower bound (length unit), and 1.0
+            where the bound is proven; NaN for a failed sample.
+        arcs : array_like, shape (A, 2)
+            The schedule's coast arcs (start, end), s.
+        n_unproven : int
+            Samples whose proof did not close.
+        unproven : sequence of int
+            Their indices (the first ones).
+        length_unit : str
+            The scenario's length unit.
+
+        Returns
+        -------
+        stats : ApproachStats
+            Count, min, mean, max and percentiles of the successful samples' ranges (length unit), the epoch and
+            index of the lowest, the lowest bound, and the per-sample arrays.
+        """
         rng, tim, low, prv = values
         ok = np.isfinite(rng)
         r = rng[ok]
@@ -158,7 +187,20 @@ class ApproachStats:
                    **stats)
 
     def histogram(self, bins: int = 60) -> tuple[np.ndarray, np.ndarray]:
-        """(edges, counts) of the samples' ranges for drawing, about ``bins`` bins."""
+        """(edges, counts) of the samples' ranges for drawing, about ``bins`` bins.
+
+        Parameters
+        ----------
+        bins : int
+            About this many bins.
+
+        Returns
+        -------
+        edges : ndarray
+            Bin edges, length unit.
+        counts : ndarray
+            Samples per bin (one fewer entries than ``edges``).
+        """
         return values_hist(self.ranges[np.isfinite(self.ranges)], bins)
 
     @property
@@ -167,7 +209,15 @@ class ApproachStats:
         return self.n_unproven == 0
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``closest_approach`` entry of ``rpoplan sweep --json``."""
+        """The ``closest_approach`` entry of ``rpoplan sweep --json``.
+
+        Returns
+        -------
+        data : dict
+            ``count``, ``min``, ``mean``, ``max``, the percentiles ``p0_1``, ``p1``, ``p5``, ``p50`` and the lowest
+            ``bound`` (length unit), ``time`` (s) and ``sample`` of the minimum, ``proven``, ``unproven`` with
+            ``unproven_samples``, and the number of ``arcs``; undefined figures are null.
+        """
         return json_safe({
             "count": self.count, "min": self.min, "mean": self.mean, "max": self.max, "p0_1": self.p0_1,
             "p1": self.p1, "p5": self.p5, "p50": self.p50, "time": self.time, "sample": self.sample,
@@ -301,7 +351,13 @@ class SweepResult:
 
     def to_dataframe(self):
         """The statistics as a pandas DataFrame: one row per burn and ``total``; count, mean, std, p50, p95, p99,
-        max (length unit / s).  Needs pandas."""
+        max (length unit / s).  Needs pandas.
+
+        Returns
+        -------
+        frame : pandas.DataFrame
+            Indexed by burn name and ``total``; ``attrs["length_unit"]`` names the unit.
+        """
         from ..plans._text import require_pandas
 
         pd = require_pandas()
@@ -336,7 +392,15 @@ class SweepResult:
         return self.n_done / self.elapsed if self.elapsed > 0 else float("nan")
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (the schema of ``rpoplan sweep --json``); strict JSON (module docstring)."""
+        """JSON-ready summary (the schema of ``rpoplan sweep --json``); strict JSON (module docstring).
+
+        Returns
+        -------
+        data : dict
+            The run's settings and progress (samples, failures, seed, dispersion, back-end, timing in s), the
+            ``burns`` and ``total`` Δv statistics (length unit/s), the ``failures``, the ``saved`` file and the
+            ``closest_approach``; undefined figures are null.
+        """
         return json_safe({
             "name": self.scenario_name,
             "method": self.method,
@@ -375,6 +439,20 @@ class SweepResult:
 
         From the kept samples when they fit (exact percentiles), otherwise the
         fixed-bin sketch rebinned to about ``bins`` bins (under/overflow dropped).
+
+        Parameters
+        ----------
+        name : str
+            A burn's name or ``"total"``.
+        bins : int
+            About this many bins.
+
+        Returns
+        -------
+        edges : ndarray
+            Bin edges, length unit/s.
+        counts : ndarray
+            Samples per bin (one fewer entries than ``edges``).
         """
         names = [*self.burn_names, "total"]
         return _column_hist(self, names.index(name), bins)
@@ -383,6 +461,18 @@ class SweepResult:
         """Histograms of the total and per-burn Δv (see :func:`rpoplan.plotting.plot_sweep`).
 
         Raises OutputPathError for a name that cannot be written, before drawing.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            File to save the figure to.
+        **kwargs
+            Passed to :func:`rpoplan.plotting.plot_sweep`.
+
+        Returns
+        -------
+        fig : matplotlib.figure.Figure
+            The histograms' figure (the ``fig`` passed in ``kwargs`` when given).
         """
         from .._outputs import check_output_path
         from ..plotting import FIGURE_FORMATS, plot_sweep

@@ -98,16 +98,41 @@ class Perturbations:
         return bool(self.terms)
 
     def coefficients(self) -> dict:
-        """Degree → Jₙ of the zonal terms switched on."""
+        """Degree → Jₙ of the zonal terms switched on.
+
+        Returns
+        -------
+        coefficients : dict of int to float
+            Jₙ (dimensionless) by degree n, for each of J2, J3, J4 in :attr:`terms` (EGM96 unless ``zonal``).
+        """
         table = dict(self.zonal) if self.zonal is not None else ZONAL
         return {n: table[n] for n in (2, 3, 4) if f"j{n}" in self.terms}
 
     def label(self) -> str:
+        """The force model's name for tables and figures.
+
+        Returns
+        -------
+        label : str
+            ``"two-body"``, or ``"two-body + "`` followed by the terms (``J2 + J3 + drag``).
+        """
         return "two-body" if not self.terms else "two-body + " + " + ".join(t.upper() if t != "drag" else t
                                                                           for t in self.terms)
 
     def acceleration(self, mu: float):
-        """A fast scalar function (x, y, z, vx, vy, vz, B) → (ax, ay, az): the perturbing acceleration, m/s²."""
+        """A fast scalar function (x, y, z, vx, vy, vz, B) → (ax, ay, az): the perturbing acceleration, m/s².
+
+        Parameters
+        ----------
+        mu : float
+            Gravitational parameter of the central body, m³/s².
+
+        Returns
+        -------
+        acc : callable
+            ``acc(x, y, z, vx, vy, vz, B)`` of an equatorial inertial state (m, m/s) and a ballistic coefficient
+            B (kg/m²) gives the perturbing acceleration (ax, ay, az), m/s², of the switched-on terms.
+        """
         J = self.coefficients()
         j2, j3, j4 = J.get(2, 0.0), J.get(3, 0.0), J.get(4, 0.0)
         k2 = -1.5 * j2 * mu * R_GRAVITY**2

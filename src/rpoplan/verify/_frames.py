@@ -178,20 +178,63 @@ class CircularOrbit:
 
     @classmethod
     def from_mean_motion(cls, omega: float, body: str = "earth", epoch: float = 0.0) -> "CircularOrbit":
-        """The circular orbit of mean motion ``omega`` (rad/s): R = (μ/ω²)^(1/3)."""
+        """The circular orbit of mean motion ``omega`` (rad/s): R = (μ/ω²)^(1/3).
+
+        Parameters
+        ----------
+        omega : float
+            Mean motion, rad/s (> 0).
+        body : str
+            Central body, as in a scenario's ``[target] body``.
+        epoch : float
+            Epoch of the orbit's phase 0, s.
+
+        Returns
+        -------
+        orbit : CircularOrbit
+            The orbit with its radius (m), the body's μ and radius.
+        """
         w = positive(omega, "target.mean_motion", "rad/s")
         mu, rb = _body(body)
         return cls(radius=radius_from_mean_motion(w, mu), mu=mu, body_radius=rb, epoch=epoch)
 
     @classmethod
     def from_period(cls, period: float, body: str = "earth", epoch: float = 0.0) -> "CircularOrbit":
-        """The circular orbit of period ``period`` (s)."""
+        """The circular orbit of period ``period`` (s).
+
+        Parameters
+        ----------
+        period : float
+            Orbital period, s (> 0).
+        body : str
+            Central body, as in a scenario's ``[target] body``.
+        epoch : float
+            Epoch of the orbit's phase 0, s.
+
+        Returns
+        -------
+        orbit : CircularOrbit
+            The orbit of mean motion 2π/period.
+        """
         p = positive(period, "target.period", "s")
         return cls.from_mean_motion(2.0 * math.pi / p, body, epoch)
 
     @classmethod
     def from_target(cls, target, epoch: float = 0.0) -> "CircularOrbit":
-        """From a scenario's :class:`rpoplan.Target` (its radius and body)."""
+        """From a scenario's :class:`rpoplan.Target` (its radius and body).
+
+        Parameters
+        ----------
+        target : Target
+            A scenario's target.
+        epoch : float
+            Epoch of the orbit's phase 0, s.
+
+        Returns
+        -------
+        orbit : CircularOrbit
+            The orbit of the target's radius (m) about its body.
+        """
         mu, rb = _body(target.body)
         return cls(radius=target.radius_m, mu=mu, body_radius=rb, epoch=epoch)
 
@@ -268,12 +311,37 @@ class KeplerOrbit:
 
     @classmethod
     def from_target(cls, target, epoch: float | None = None) -> "KeplerOrbit":
-        """From a scenario's :class:`rpoplan.Target` (a, e, μ, its body, and its true anomaly at its epoch)."""
+        """From a scenario's :class:`rpoplan.Target` (a, e, μ, its body, and its true anomaly at its epoch).
+
+        Parameters
+        ----------
+        target : Target
+            A scenario's target.
+        epoch : float, optional
+            Epoch of the target's true anomaly, s; the target's own when omitted.
+
+        Returns
+        -------
+        orbit : KeplerOrbit
+            The target's Kepler orbit (a in m, e, μ, the body's radius) with the true anomaly at ``epoch``.
+        """
         _, rb = _body(target.body)
         return cls(a=target.radius_m, e=target.eccentricity, mu=target.mu, body_radius=rb,
                    epoch=target.epoch if epoch is None else epoch, theta0=target.true_anomaly)
 
     def eccentric_anomaly(self, t):
+        """The eccentric anomaly at epochs, from Kepler's equation.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Epochs, s.
+
+        Returns
+        -------
+        E : float or ndarray
+            The eccentric anomaly at each epoch, rad, shaped as ``t``.
+        """
         return eccentric_from_mean(self.mean_anomaly0 + self.omega * (np.asarray(t, dtype=float) - self.epoch), self.e)
 
 

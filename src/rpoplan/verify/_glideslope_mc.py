@@ -182,7 +182,15 @@ class GlideslopeMonteCarlo:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (strict: undefined figures are null)."""
+        """JSON-ready summary (strict: undefined figures are null).
+
+        Returns
+        -------
+        data : dict
+            ``law``, ``samples``, ``seed``, ``interval`` (s), ``substeps``, the ``failed`` count, ``integration_error``,
+            ``elapsed`` (s), the ``nominal`` run, the ``statistics`` of the final errors and Δv, the ``failures``
+            (index, reason) and ``unit`` naming the units (m, m/s).
+        """
         return json_safe({
             "law": self.law, "samples": self.samples, "seed": self.seed, "interval": self.interval,
             "substeps": self.substeps, "failed": int((~self.ok).sum()), "integration_error": self.integration_error,

@@ -142,6 +142,14 @@ class SimulationResult:
         return (self.states[:, [0, 2]] - np.asarray(self.problem.offset, dtype=float)) @ e_r
 
     def to_dict(self) -> dict[str, Any]:
+        """The simulation's figures as JSON-ready values.
+
+        Returns
+        -------
+        data : dict
+            ``law``, ``total_dv`` (m/s), ``integrated_u2`` (m²/s³), ``duration`` (s), ``final_range`` (m),
+            ``final_range_rate`` (m/s), ``guidance_calls`` and ``unit`` naming the units.
+        """
         return {
             "law": self.law,
             "total_dv": self.total_dv,

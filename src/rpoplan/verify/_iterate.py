@@ -97,7 +97,15 @@ class IterationResult:
         return self.scaled_history[-1] <= 1.0
 
     def to_dict(self) -> dict[str, Any]:
-        """The schema of ``rpoplan verify --iterate --json``."""
+        """The schema of ``rpoplan verify --iterate --json``.
+
+        Returns
+        -------
+        data : dict
+            ``length_unit``, ``frame``, the CW plan's verification ``cw``, ``iterations``, ``tolerance``,
+            ``jacobian``, the ``residual_labels`` with the ``residual_history`` (row units) and
+            ``scaled_residual_history``, and the ``corrected`` plan's verification.
+        """
         cw = self.cw.to_dict()
         cor = self.corrected.to_dict()
         return {

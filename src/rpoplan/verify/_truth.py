@@ -172,7 +172,24 @@ class TruthModel:
     @classmethod
     def from_scenario(cls, scenario, frame: str = "curvilinear", terms=None, **options) -> "TruthModel":
         """Truth model of a scenario's target (a circular one with its inertial epoch at the scenario's t0), with
-        the perturbations of its ``[truth]`` table (``terms``, e.g. ``("j2", "drag")`` or ``()``, overrides them)."""
+        the perturbations of its ``[truth]`` table (``terms``, e.g. ``("j2", "drag")`` or ``()``, overrides them).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The scenario whose target is modelled.
+        frame : {"curvilinear", "rectilinear"}
+            Relative frame the states are read in.
+        terms : sequence of str, optional
+            Perturbations to switch on, overriding the ``[truth]`` table.
+        **options
+            Other fields of the model (``rtol``, ``method``, ``perturbations``, …).
+
+        Returns
+        -------
+        model : TruthModel
+            The truth model of the scenario's target orbit.
+        """
         if "perturbations" not in options:
             options["perturbations"] = perturbations_of(scenario, terms)
         return cls(orbit=orbit_of(scenario), frame=frame, **options)
@@ -182,7 +199,20 @@ class TruthModel:
         return self.perturbations.active
 
     def cost(self, span: float, arcs: int) -> float:
-        """Work of a propagation over ``span`` s in ``arcs`` arcs, in two-body revolutions."""
+        """Work of a propagation over ``span`` s in ``arcs`` arcs, in two-body revolutions.
+
+        Parameters
+        ----------
+        span : float
+            Propagated time, s.
+        arcs : int
+            Integration arcs (one per burn interval).
+
+        Returns
+        -------
+        cost : float
+            The work, in two-body revolutions (a perturbed model counts more per revolution).
+        """
         return propagation_cost(self.orbit, span, arcs, self.perturbed)
 
     @property
@@ -191,7 +221,13 @@ class TruthModel:
 
     # ------------------------------------------------------------------ dynamics
     def target_position(self):
-        """A fast scalar function t → (x, y) of the target's inertial position (its orbit plane is z = 0)."""
+        """A fast scalar function t → (x, y) of the target's inertial position (its orbit plane is z = 0).
+
+        Returns
+        -------
+        position : callable
+            ``position(t)`` gives the target's (x, y) in its orbit plane at epoch t (s), m.
+        """
         o = self.orbit
         if isinstance(o, CircularOrbit):
             R, w, ep, cos, sin = o.radius, o.omega, o.epoch, math.cos, math.sin
@@ -385,7 +421,18 @@ class TruthModel:
     # ------------------------------------------------------------------ perturbed
     def initial_target_state(self, t0: float | None = None) -> np.ndarray:
         """The target's osculating inertial (equatorial) state where a propagation starts (t0, default the orbit's
-        epoch): its Keplerian orbit's state at t0, placed by the orientation; m and m/s."""
+        epoch): its Keplerian orbit's state at t0, placed by the orientation; m and m/s.
+
+        Parameters
+        ----------
+        t0 : float, optional
+            Epoch the propagation starts at, s; the orbit's epoch when omitted.
+
+        Returns
+        -------
+        state : ndarray, shape (6,)
+            The target's equatorial inertial position (m) and velocity (m/s).
+        """
         o, p = self.orbit, self.perturbations
         Q = rotation_to_inertial(p.inclination, p.raan, p.node_angle)
         X = target_state(o, o.epoch if t0 is None else t0)
@@ -495,6 +542,25 @@ class TruthModel:
         :attr:`TruthTrajectory.target` and ``.relative``): central differences of the propagated velocity at
         steps h and 2h (h = :attr:`ACCELERATION_STEP`), Richardson-extrapolated (error O(h⁴ ω⁵ L), below 1e-13
         m/s² at LEO rates and 100-km separations; rounding ~1e-13 m/s²).
+
+        Parameters
+        ----------
+        t : float
+            Epoch, s.
+        target : array_like, shape (6,)
+            The target's equatorial inertial state [r_t, v_t], m and m/s.
+        relative : array_like, shape (6,)
+            The chaser's equatorial relative state [ρ, ρ̇], m and m/s.
+
+        Returns
+        -------
+        acc : ndarray, shape (3,)
+            [ẍ, ÿ, z̈] in the LVC frame, m/s².
+
+        Raises
+        ------
+        ScenarioError
+            The model has no perturbations (``relative_acceleration`` is the two-body one).
         """
         if not self.perturbed:
             raise ScenarioError("TruthModel.acceleration is for a perturbed model; use relative_acceleration",

@@ -142,6 +142,16 @@ class VerificationResult:
 
         Returns a :class:`rpoplan.Trajectory` in the scenario's length unit and
         the verification's frame, comparable with ``plan.trajectory()``.
+
+        Parameters
+        ----------
+        n : int
+            Evenly spaced epochs from t0 to the final time (at least 2).
+
+        Returns
+        -------
+        trajectory : Trajectory
+            Epochs (s) and the LVLH states in the scenario's length unit and length unit/s.
         """
         from ..plans import Trajectory
 
@@ -154,13 +164,33 @@ class VerificationResult:
         return Trajectory(times=tr.times, states=tr.states / k)
 
     def max_scaled_residual(self, tol: float = 1e-3) -> float:
-        """max |residual_i| / tolerance_i (see :func:`row_tolerances`)."""
+        """max |residual_i| / tolerance_i (see :func:`row_tolerances`).
+
+        Parameters
+        ----------
+        tol : float
+            Tolerance of the position rows, in the scenario's length unit (velocity rows: length unit/s;
+            acceleration rows: tol · ω).
+
+        Returns
+        -------
+        ratio : float
+            The largest residual over its row's tolerance, dimensionless (0 without rows; ≤ 1 passes).
+        """
         if not self.residuals.size:
             return 0.0
         return float(np.max(np.abs(self.residuals) / row_tolerances(self.scenario, tol)))
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: burns, misses (with units) and the terminal error."""
+        """JSON-ready: burns, misses (with units) and the terminal error.
+
+        Returns
+        -------
+        data : dict
+            ``length_unit``, ``dynamics``, ``frame``, ``truth`` (the perturbation terms), the ``burns`` (time s,
+            Δv length unit/s), ``total_dv``, the ``misses`` of the constraints with their units, ``final_time``,
+            ``final_state``, ``terminal_error``, and the UTC times when the scenario has an epoch.
+        """
         u = self.length_unit
         d = {
             "length_unit": u,
