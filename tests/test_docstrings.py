@@ -1,6 +1,9 @@
 """The public surface is documented: numpydoc Returns and Parameters sections, and a docstring per class.
 
-"Public" is a name in the ``__all__`` of one of the packages below.  A
+"Public" is a name in the ``__all__`` of one of the packages below, and a
+public method (not a property, not a dunder; class and static methods too)
+of a public class, defined in rpoplan itself rather than inherited from a
+library base such as ``dict`` or ``MutableMapping``.  A
 function that returns something (its return annotation is not ``None``)
 needs a ``Returns`` section with at least one entry (``Yields`` for a
 generator); a function with parameters needs a ``Parameters`` section that
@@ -22,7 +25,7 @@ import pytest
 PACKAGES = (
     "rpoplan", "rpoplan.dynamics", "rpoplan.scenario", "rpoplan.assembly", "rpoplan.plans", "rpoplan.backends",
     "rpoplan.exact", "rpoplan.convex", "rpoplan.glideslope", "rpoplan.lincov", "rpoplan.solvers", "rpoplan.verify",
-    "rpoplan.sweep",
+    "rpoplan.sweep", "rpoplan.safety", "rpoplan.orbits", "rpoplan.export", "rpoplan.cli", "rpoplan.reference",
     "rpoplan.plotting", "rpoplan.report",
 )
 
@@ -100,10 +103,44 @@ def public_objects(modules) -> list[tuple[str, str, object]]:
     return out
 
 
+def public_methods(cls) -> list[tuple[str, object]]:
+    """(name, function) of each public method of ``cls`` that rpoplan defines, the overriding one first.
+
+    Walks the method resolution order so that a method inherited from an
+    rpoplan base is seen; a base outside rpoplan (``dict``, ``Enum``,
+    ``MutableMapping``) contributes nothing.  Properties and cached
+    properties are attributes, skipped; class and static methods are
+    checked through their function.
+    """
+    out, names = [], set()
+    for base in cls.__mro__:
+        if not base.__module__.startswith("rpoplan"):
+            continue
+        for name, attr in vars(base).items():
+            if name.startswith("_") or name in names:
+                continue
+            names.add(name)
+            if isinstance(attr, (staticmethod, classmethod)):
+                attr = attr.__func__
+            if not inspect.isfunction(attr):
+                continue  # a property, a cached property, a class attribute
+            attr = inspect.unwrap(attr)
+            if attr.__module__.startswith("rpoplan"):
+                out.append((name, attr))
+    return out
+
+
 def offenders(modules) -> list[str]:
-    """One line per public function or class whose documentation is incomplete, each object once."""
+    """One line per public function, method or class whose documentation is incomplete, each object once."""
     seen, out = set(), []
     for pkg, name, obj in public_objects(modules):
+        if inspect.isclass(obj) and obj.__module__.startswith("rpoplan"):
+            for method_name, fn in public_methods(obj):
+                key = (fn.__module__, fn.__qualname__)
+                problems = function_problems(fn)
+                if problems and key not in seen:
+                    seen.add(key)
+                    out.append(f"{pkg}.{name}.{method_name} ({fn.__module__}): {', '.join(problems)}")
         if inspect.isclass(obj):
             problems = class_problems(obj)
         elif inspect.isfunction(obj):
@@ -129,10 +166,22 @@ def test_public_functions_and_classes_are_documented(packages):
 
 def test_the_check_covers_every_package(packages):
     # Each package exports something, and the check sees the functions behind lazy and cached names
-    # (113 distinct public functions when this test was written).
+    # (183 distinct public functions and 205 public methods when this test was last extended).
     functions = {(o.__module__, o.__qualname__) for _, _, o in public_objects(packages) if inspect.isfunction(o)}
+    methods = {(f.__module__, f.__qualname__) for _, _, o in public_objects(packages)
+               if inspect.isclass(o) and o.__module__.startswith("rpoplan") for _, f in public_methods(o)}
     assert all(mod.__all__ for mod in packages)
-    assert len(functions) >= 100
+    assert len(functions) >= 150
+    assert len(methods) >= 180
+
+
+def test_every_public_module_is_listed():
+    import pkgutil
+
+    import rpoplan
+
+    public = {f"rpoplan.{m.name}" for m in pkgutil.iter_modules(rpoplan.__path__) if not m.name.startswith("_")}
+    assert public <= set(PACKAGES), f"not in PACKAGES: {sorted(public - set(PACKAGES))}"
 
 
 def _fake_module():
@@ -213,7 +262,64 @@ def _fake_module():
         """
         return x
 
-    items = (no_returns, empty_returns, no_parameters, complete, no_doc, one_of_two, Bare, Plain, cached)
+    class Base:
+        """An rpoplan-style base whose public method a subclass inherits."""
+
+        def inherited(self) -> int:
+            """One, undocumented."""
+            return 1
+
+    class WithMethods(Base, dict):
+        """Methods: defective ones the check must catch, and what it must skip."""
+
+        def bare(self, x: float) -> float:
+            """Twice x, no sections."""
+            return 2 * x
+
+        @classmethod
+        def build(cls) -> "WithMethods":
+            """A new one, no Returns."""
+            return cls()
+
+        @staticmethod
+        def helper(x: float) -> None:
+            """Nothing, no Parameters."""
+
+        def fine(self, x: float) -> float:
+            """Twice x.
+
+            Parameters
+            ----------
+            x : float
+                A length, m.
+
+            Returns
+            -------
+            y : float
+                2x, m.
+            """
+            return 2 * x
+
+        @property
+        def size(self) -> int:
+            """A property: documented as an attribute."""
+            return 0
+
+        def __len__(self) -> int:
+            return 0
+
+        def _private(self) -> int:
+            return 0
+
+    for c in (Base, WithMethods):  # defined "in rpoplan": their methods are checked
+        c.__module__ = "rpoplan.fake"
+        for attr in vars(c).values():
+            fn = getattr(attr, "__func__", attr)
+            if inspect.isfunction(fn):
+                fn.__module__ = "rpoplan.fake"
+
+    items = (no_returns, empty_returns, no_parameters, complete, no_doc, one_of_two, Bare, Plain, cached,
+             WithMethods)
     for f in items:
         setattr(m, f.__name__, f)
     m.__all__ = [f.__name__ for f in items]
@@ -231,4 +337,10 @@ def test_the_check_catches_each_defect():
     assert "fake.Plain" in bad
     assert "fake.cached" in bad  # through functools.cache
     assert "fake.complete" not in bad
-    assert len(bad.splitlines()) == 8
+    assert "fake.WithMethods.bare (" in bad and "fake.WithMethods.build (" in bad
+    assert "fake.WithMethods.helper (" in bad
+    assert "fake.WithMethods.inherited (" in bad  # from an rpoplan base
+    for skipped in ("fine", "size", "__len__", "_private", "keys", "update"):  # complete, property, dunder,
+        assert f"fake.WithMethods.{skipped} (" not in bad  # private, and dict's own
+    assert "fake.WithMethods (" not in bad
+    assert len(bad.splitlines()) == 12
