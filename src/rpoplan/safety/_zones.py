@@ -87,6 +87,14 @@ class KeepOutCheck:
         return self.bound <= self.tol
 
     def to_dict(self) -> dict:
+        """The zone's check as JSON-ready values (``docs/json.md``).
+
+        Returns
+        -------
+        data : dict
+            ``label``, ``from`` and ``to`` (s), ``factor`` (dimensionless), ``margin`` (length unit), ``time`` (s),
+            ``bound``, ``proven`` and ``ok``.
+        """
         return {"label": self.label, "from": self.interval[0], "to": self.interval[1], "factor": self.factor,
                 "margin": self.margin, "time": self.time, "bound": self.bound, "proven": self.proven, "ok": self.ok}
 
