@@ -1,4 +1,4 @@
-"""Plan results: burns, constraint residuals and the CW trajectory."""
+"""Plan results: burns, constraint residuals and the trajectory in the scenario's relative-motion model."""
 
 from __future__ import annotations
 
@@ -97,7 +97,7 @@ class ConstraintResult:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """CW states on a time grid: ``states[k]`` is ``s(times[k])`` (post-burn at burn times)."""
+    """Relative states on a time grid: ``states[k]`` is ``s(times[k])`` (post-burn at burn times)."""
 
     times: np.ndarray
     states: np.ndarray
@@ -125,8 +125,8 @@ class Plan:
         Solved burn components, ordered as ``system.col_labels`` (the unknowns of ``B dv = s_c − A s0``).
     burns : tuple of BurnResult
     constraints : tuple of ConstraintResult
-        Achieved values come from propagating the plan through the CW
-        transition matrices burn by burn (eq. 1), not from ``A s0 + B dv``,
+        Achieved values come from propagating the plan through the
+        model's transition matrices burn by burn (Dannemiller eq. 1), not from ``A s0 + B dv``,
         so they check the assembly too.
     objective, solver, status : optional
         Set by the optimisation methods: J(dv) in the scenario's units, the back-end, its status.
