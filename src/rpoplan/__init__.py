@@ -9,8 +9,6 @@ glideslope, verification and plotting layers load on first use so that
 
 from __future__ import annotations
 
-import importlib
-
 from .assembly import LinearSystem, assemble
 from ._errors import (
     ConvergenceError,
@@ -32,25 +30,11 @@ from .dynamics import cw_stm, propagate, pva, system_matrix
 from ._methods import METHODS
 from ._solve import solve
 from ._version import __version__
+from ._lazy import lazy_getattr
 
-
-
-# Heavy layers, imported on first attribute access (PEP 562).
-_LAZY = {
-    "convex": "rpoplan.convex",
-    "glideslope": "rpoplan.glideslope",
-    "plotting": "rpoplan.plotting",
-    "verify": "rpoplan.verify",
-    "solvers": "rpoplan.solvers",
-    "orbits": "rpoplan.orbits",
-    "export": "rpoplan.export",
-}
-
-
-def __getattr__(name: str):
-    if name in _LAZY:
-        return importlib.import_module(_LAZY[name])
-    raise AttributeError(f"module 'rpoplan' has no attribute {name!r}")
+# Heavy layers, imported on first attribute access (PEP 562): "." is the submodule of that name.
+_LAZY = dict.fromkeys(("convex", "glideslope", "plotting", "verify", "solvers", "orbits", "export"), ".")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 __all__ = [

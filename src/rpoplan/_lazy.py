@@ -17,13 +17,14 @@ def lazy_getattr(package: str, where: dict[str, str]):
     """A module ``__getattr__`` that imports ``name`` from the relative module ``where[name]`` on first use.
 
     The value is then kept in the package's namespace, so later lookups are plain attribute reads.
+    As in ``from . import name``, an entry ``"."`` (the package itself) names its submodule ``name``.
 
     Parameters
     ----------
     package : str
         The package's ``__name__``.
     where : dict
-        Name → relative module (``"._dispersion"``).
+        Name → relative module (``"._dispersion"``, or ``"."`` for the submodule ``name``).
 
     Returns
     -------
@@ -35,7 +36,10 @@ def lazy_getattr(package: str, where: dict[str, str]):
         mod = where.get(name)
         if mod is None:
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
-        value = getattr(importlib.import_module(mod, package), name)
+        if mod == ".":
+            value = importlib.import_module(f"{package}.{name}")
+        else:
+            value = getattr(importlib.import_module(mod, package), name)
         setattr(sys.modules[package], name, value)
         return value
 

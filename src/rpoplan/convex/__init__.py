@@ -22,8 +22,9 @@ everything else is loaded on first access.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
+
+from .._lazy import lazy_getattr
 
 _EXPORTS = {
     "solve_convex": "._build",
@@ -57,11 +58,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from ._status import AccuracyWarning
 
 
-def __getattr__(name: str):
-    # PEP 562: cvxpy is imported when a solver-side name is first used.
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    raise AttributeError(f"module 'rpoplan.convex' has no attribute {name!r}")
+# PEP 562: cvxpy is imported when a solver-side name is first used.
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
 
 
 def __dir__():

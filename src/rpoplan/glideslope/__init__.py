@@ -21,8 +21,9 @@ span (growing and decaying exponentials separated, see docs/glideslope.md).  Len
 are metres, times seconds, angles radians; see docs/glideslope.md.
 """
 
-import importlib
 from typing import TYPE_CHECKING
+
+from .._lazy import lazy_getattr
 
 # Name → private module; loaded on first access (PEP 562) so that reading a
 # scenario's [glideslope] table (``rpoplan.scenario``) imports neither scipy nor the QP.
@@ -91,10 +92,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scenario._glideslope import GlideslopeProblem, parse_glideslope
 
 
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        return getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    raise AttributeError(f"module 'rpoplan.glideslope' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
 
 
 __all__ = [

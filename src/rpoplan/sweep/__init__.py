@@ -26,8 +26,7 @@ sweeps, dask by ``dask=...``, matplotlib by :meth:`SweepResult.plot`.
 
 from __future__ import annotations
 
-import importlib
-
+from .._lazy import lazy_getattr
 from ..scenario._dispersion import BLOCK, MAX_SAMPLES, Dispersion, parse_dispersion
 
 # name → module, imported on first access (PEP 562).
@@ -53,12 +52,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name], __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 
 def __dir__():
