@@ -269,6 +269,17 @@ def test_paper_alpha_formulas_match_stable_ones_at_moderate_dt():
     assert b[3] == pytest.approx((math.sinh(3 * x) - 3 * math.sinh(x)) / 24, rel=1e-13)
 
 
+def test_scalar_alphas_are_the_array_formulas():
+    # The guidance path's float α_k and ch_coefficients evaluate one set of formulas: they differ
+    # only by math's against numpy's cosh/sinh, amplified by the cancellation in α₀ and α₁.
+    for th in (0.0, 1e-3, 0.4, math.pi / 2, -2.2):
+        ch = CayleyHamilton.from_angle(th, W)
+        dts = np.concatenate([np.geomspace(1e-6, 2e4, 60), [-300.0]])
+        arr = ch.alphas(dts)
+        for dt, ref in zip(dts, arr):
+            np.testing.assert_allclose(ch.alphas_scalar(float(dt)), ref, rtol=1e-13, atol=0)
+
+
 def test_vandermonde_eq56_is_accurate_only_for_long_spans():
     # The literal α = Λ⁻¹ e^{λΔt} cancels for small ωΔt (documented loss).
     ch = CayleyHamilton.from_angle(math.pi / 2, W)

@@ -144,19 +144,52 @@ def ch_coefficients(a: float, b: float, x) -> np.ndarray:
     """
     x = np.asarray(x, dtype=float)
     xs = np.atleast_1d(x)
-    d = a * a - b * b
-    ch_a, ch_b = np.cosh(a * xs), np.cosh(b * xs)
-    S_a, S_b = xs * shc(a * xs), xs * shc(b * xs)
     al = np.empty(xs.shape + (4,))
-    al[..., 0] = (a * a * ch_b - b * b * ch_a) / d
-    al[..., 1] = (a * a * S_b - b * b * S_a) / d
-    al[..., 2] = 0.5 * xs * xs * shc(0.5 * (a + b) * xs) * shc(0.5 * (a - b) * xs)
-    a3 = (S_a - S_b) / d
-    small = np.abs(a * xs) < SERIES_LIMIT
+    al[..., 0], al[..., 1], al[..., 2], a3 = _ch_formulas(a, b, xs, np.cosh, shc)
+    small = _alpha3_by_series(a, xs)
     if np.any(small):
         a3[small] = alpha3_series(xs[small], a, b)
     al[..., 3] = a3
     return al.reshape(x.shape + (4,))
+
+
+def _ch_formulas(a: float, b: float, x, cosh, shc_):
+    """α̃₀, α̃₁, α̃₂ and the direct α̃₃ of :func:`ch_coefficients`: the one statement of the formulas.
+
+    Arrays pass ``np.cosh`` and :func:`shc`; the per-call guidance path
+    (:meth:`CayleyHamilton.alphas_scalar`) passes ``math.cosh`` and
+    :func:`shc_scalar`, so both evaluate the same expressions.  α̃₃ cancels
+    for small ax: the callers replace it by :func:`alpha3_series` where
+    :func:`_alpha3_by_series` says so.
+
+    Parameters
+    ----------
+    a, b : float
+        Eigenvalue magnitudes / ω, a > b ≥ 0.
+    x : float or ndarray
+        ωΔt.
+    cosh, shc_ : callable
+        cosh and sinh(y)/y for the type of ``x``.
+
+    Returns
+    -------
+    alphas : tuple of 4 floats or ndarrays
+        α̃₀, α̃₁, α̃₂, α̃₃ (α̃₃ by the difference (S(a) − S(b))/(a² − b²)).
+    """
+    d = a * a - b * b
+    ch_a, ch_b = cosh(a * x), cosh(b * x)
+    S_a, S_b = x * shc_(a * x), x * shc_(b * x)  # S(λ) = sinh(λx)/λ, = x at λ = 0 (the V-bar's b)
+    return (
+        (a * a * ch_b - b * b * ch_a) / d,
+        (a * a * S_b - b * b * S_a) / d,
+        0.5 * x * x * shc_(0.5 * (a + b) * x) * shc_(0.5 * (a - b) * x),
+        (S_a - S_b) / d,
+    )
+
+
+def _alpha3_by_series(a: float, x):
+    """True (elementwise) where α̃₃ is summed as :func:`alpha3_series`: |ax| < :data:`SERIES_LIMIT`."""
+    return abs(a * x) < SERIES_LIMIT
 
 
 @dataclass(frozen=True)
@@ -208,21 +241,15 @@ class CayleyHamilton:
     def alphas_scalar(self, dt: float) -> tuple[float, float, float, float]:
         """Dimensional α_k(Δt) for one float Δt, in pure-Python arithmetic.
 
-        Same formulas as :func:`ch_coefficients`; no array overhead, for the
-        per-call guidance path.
+        The formulas of :func:`ch_coefficients` (:func:`_ch_formulas`) on
+        floats: no array overhead, for the per-call guidance path.
         """
         a, b, w = self.a, self.b, self.omega
         x = w * dt
-        d = a * a - b * b
-        ax, bx = a * x, b * x
-        ch_a, ch_b = math.cosh(ax), math.cosh(bx)
-        S_a = math.sinh(ax) / a
-        S_b = x * shc_scalar(bx)  # sinh(bx)/b, = x on the V-bar (b = 0)
-        shc_p = shc_scalar(0.5 * (a + b) * x)
-        shc_m = shc_scalar(0.5 * (a - b) * x)
-        a2 = 0.5 * x * x * shc_p * shc_m
-        a3 = alpha3_series(x, a, b) if abs(ax) < SERIES_LIMIT else (S_a - S_b) / d
-        return (a * a * ch_b - b * b * ch_a) / d, (a * a * S_b - b * b * S_a) / d / w, a2 / (w * w), a3 / w**3
+        a0, a1, a2, a3 = _ch_formulas(a, b, x, math.cosh, shc_scalar)
+        if _alpha3_by_series(a, x):
+            a3 = alpha3_series(x, a, b)
+        return a0, a1 / w, a2 / (w * w), a3 / w**3
 
     def top_blocks(self, dt: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Φ_rr(Δt) and Φ_rλ(Δt) (eq. 46) as row-major 4-tuples, pure Python."""
