@@ -56,10 +56,9 @@ class QPSolution:
         return self.status == "optimal"
 
 
-#: Largest QP handed to a dense back-end.  Their work grows as n³: measured on the
-#: glideslope QP (2-core machine), cvxpy's DAQP, CVXOPT and ProxQP take 2–4 s at 1502
-#: variables (N = 500) and 32–270 s at 3002 (N = 1000, the bundled scenarios' qp_steps),
-#: which made `rpoplan compare` on a bundled scenario run for six minutes.
+#: Largest QP handed to a dense back-end.  Their work grows as n³, so the bundled glideslope
+#: scenarios' QP (3002 variables at qp_steps = 1000) would leave `rpoplan compare` waiting on
+#: cvxpy's DAQP, CVXOPT and ProxQP; above the limit they are skipped with the reason.
 DENSE_MAX_VARIABLES = 2000
 
 

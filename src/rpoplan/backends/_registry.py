@@ -264,8 +264,8 @@ _INSTALLED: tuple[str, ...] | None = None
 def installed_solvers() -> list[str]:
     """cvxpy back-ends installed in this environment (cvxpy's names).
 
-    Cached after the first call: cvxpy probes every back-end by importing it
-    (~2 ms), which a re-solve should not pay each time.
+    Cached after the first call: cvxpy probes every back-end by importing it,
+    which a re-solve should not pay each time.
 
     Returns
     -------

@@ -54,7 +54,7 @@ MIN_SPAN = 1e-9
 #: a·ωΔt below which eq. (47) through Φ (Cayley–Hamilton) is used: there it loses at most
 #: e^{(a−b)ωΔt} ≤ e⁸ ≈ 3000 ulps (7e-13; measured ≤ 2e-13), while the modal system, whose
 #: columns differ by O(ωΔt), would lose ~ 1/(ωΔt)³ for short spans.  At and above it the
-#: modal form is used (eq. 47 is the cheaper of the two per guidance call, 6 µs against 9 µs).
+#: modal form is used (eq. 47 is the cheaper of the two per guidance call: benchmarks/results/glideslope.md).
 SHORT_SPAN = 8.0
 #: b·ωΔt above which the slow pair ±b is split into its decaying and growing modes
 #: (below it cosh(bτ) ≤ cosh 2 = 3.8 and the Jordan limit b → 0 is exact).
@@ -97,7 +97,7 @@ def _image_vector(M: np.ndarray) -> np.ndarray:
 
 
 def _solve4(M: list, rhs: list) -> list:
-    """Solve a 4×4 system by Gaussian elimination with partial pivoting (pure Python, ~3 µs)."""
+    """Solve a 4×4 system by Gaussian elimination with partial pivoting (pure Python: no array overhead per call)."""
     r = [M[0] + [rhs[0]], M[1] + [rhs[1]], M[2] + [rhs[2]], M[3] + [rhs[3]]]
     for k in range(4):
         p, best = k, abs(r[k][k])

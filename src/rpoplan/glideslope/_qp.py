@@ -55,10 +55,9 @@ _SETTINGS = {
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
-#: Most QP steps accepted: the sparse problem holds ~40 N doubles and ints (30 MB at 10⁵).
-#: Measured with Clarabel on the bundled approaches (2-core machine): 0.6 s of CPU at 10⁴,
-#: 2.8 s at 10⁵; the V-bar at 10⁶ took 9 minutes and 3.3 GB to end AlmostSolved (10⁷ ended in
-#: MemoryError), so 10⁶ was a hang, not a bound.  The O(h²) error is ~1e-10 relative at 10⁵.
+#: Most QP steps accepted: the sparse problem holds ~40 N doubles and ints, and the back-ends' time
+#: and memory grow with N until, an order of magnitude beyond this, a solve no longer ends in a useful
+#: time (Clarabel ends AlmostSolved, or memory runs out); the O(h²) error is already ~1e-10 relative here.
 QP_MAX_STEPS = 100_000
 #: Relative half-width of the band around the predicted (J_N − J*)/J* the cross-check accepts.
 #: The next-order terms measured are ≈ 1/N² (1.01e-2 at N = 10, from the boundary conditions)

@@ -50,7 +50,7 @@ __all__ = ["ModelQPResult", "solve_qp_model", "build_qp_model", "SELF_TOL", "MOD
 #: Largest estimated relative discretisation error |J_N − J_R|/J_R accepted.
 SELF_TOL = 1e-3
 
-#: Most steps: the Γ_k quadrature evaluates 16 transition matrices per step (about 3 s per 10⁵ steps).
+#: Most steps: the Γ_k quadrature evaluates 16 transition matrices per step; the limit bounds the work of one solve.
 MODEL_QP_MAX_STEPS = 200_000
 
 #: Largest ν h (ν the largest local rate of the target's orbit over the approach): 0.4 keeps the
