@@ -313,7 +313,7 @@ def _solve_backend(name, P, A, b):
     nv = P.shape[0]
     opts = _SETTINGS["clarabel" if name == "cvxpy" else name]
     sol = backend_qp(P, np.zeros(nv), A, b, solver=name, options=opts,
-                     factor=_block_factor(P) if name == "cvxpy" else None)
+                     factor=block_factor(P) if name == "cvxpy" else None)
     if not sol.optimal:
         raise SolverError(
             f"{name} did not solve the glideslope QP ({sol.status}; {sol.error or sol.raw_status}); try fewer steps"
@@ -324,8 +324,21 @@ def _solve_backend(name, P, A, b):
     return sol.x, sol.raw_status or sol.status, sol.time_s
 
 
-def _block_factor(P) -> sp.csc_matrix:
-    """F with FᵀF = P for the block-diagonal P of :func:`build_qp` (3×3 blocks)."""
+def block_factor(P) -> sp.csc_matrix:
+    """F with FᵀF = P for the block-diagonal P of :func:`build_qp` (identical PSD 3×3 blocks).
+
+    The cvxpy back-end and the cross-validation pose the objective as ½‖F x‖².
+
+    Parameters
+    ----------
+    P : scipy.sparse matrix, (3N + 2, 3N + 2)
+        The cost matrix of :func:`build_qp`.
+
+    Returns
+    -------
+    F : scipy.sparse.csc_matrix, (3N, 3N + 2)
+        One 3×3 block per step, Fbᵀ Fb = the step's block of P.
+    """
     nv = P.shape[0]
     n = (nv - 2) // 3
     B = P[:3, :3].toarray()

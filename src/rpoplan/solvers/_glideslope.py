@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-
 import numpy as np
-
 
 from ._formulation import CvxpyProblem, Formulation, QPData, Reference
 
@@ -48,18 +46,11 @@ class GlideslopeFormulation(Formulation):
     def cvxpy_problem(self) -> CvxpyProblem:
         """``min ½‖F x‖²  s.t.  A x = b`` with FᵀF = P (P has identical PSD 3×3 blocks)."""
         import cvxpy as cp
-        import scipy.sparse as sp
 
-        nv, n = self.n_variables, self.n
-        blk = self._P[:3, :3].toarray()
-        lam, V = np.linalg.eigh(blk)
-        Fb = (V * np.sqrt(np.clip(lam, 0.0, None))).T
-        base = 3 * np.arange(n)
-        ii, jj = np.meshgrid(np.arange(3), np.arange(3), indexing="ij")
-        F = sp.csc_matrix(
-            (np.broadcast_to(Fb, (n, 3, 3)).ravel(), ((base[:, None, None] + ii).ravel(), (base[:, None, None] + jj).ravel())),
-            shape=(3 * n, nv),
-        )
+        from ..glideslope._qp import block_factor
+
+        nv = self.n_variables
+        F = block_factor(self._P)
         x = cp.Variable(nv, name="x")
         eq = self._A @ x == self._b
         prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(F @ x)), [eq])
