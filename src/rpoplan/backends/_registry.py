@@ -29,6 +29,12 @@ __all__ = [
     "FIRST_ORDER",
     "PD_ONLY",
     "INSTALL_HINTS",
+    "SOLVER_OPTIONS",
+    "solver_options",
+    "ACCURATE_QP_OPTIONS",
+    "ACCURATE_QP_SOLVERS",
+    "accurate_qp_solvers",
+    "accurate_qp_options",
 ]
 
 #: Interior-point SOCP/QP back-end used unless another is named (cvxpy's name).
@@ -84,6 +90,41 @@ INSTALL_HINTS = {
     "mosek": "commercial: pip install mosek and a licence (not in rpoplan[solvers])",
     "gurobi": "commercial: pip install gurobipy and a licence (not in rpoplan[solvers])",
 }
+
+
+#: Settings per (interface, name) when back-ends are compared with a reference.  Interior-point
+#: and active-set back-ends run at their defaults (what a user gets); first-order ones are
+#: tightened, since at their defaults (eps ≈ 1e-4…1e-5) they only show how loose a default is
+#: (e.g. qpsolvers' OSQP: 2e-4 objective error on the numerical example, docs/solvers.md).
+SOLVER_OPTIONS: dict = {
+    ("cvxpy", "scs"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
+    ("cvxpy", "osqp"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 50_000, "polish": True},
+    ("cvxpy", "qpalm"): {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 50_000},
+    # cvxpy's ProxQP interface densifies P and A; its backend="sparse" path
+    # fails with proxsuite 0.8 (TypeError in proxqp.sparse.QP), so it stays dense.
+    ("cvxpy", "proxqp"): {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 50_000},
+    ("qpsolvers", "scs"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
+    ("qpsolvers", "osqp"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 50_000, "polish": True},
+    ("qpsolvers", "qpalm"): {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 50_000},
+    ("qpsolvers", "proxqp"): {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 50_000},
+}
+
+_CLARABEL_ACCURATE = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}
+
+#: Back-ends of :func:`rpoplan.backends.solve_qp` for a sparse equality-constrained QP solved
+#: beyond its discretisation error (the glideslope QP: ~1e-8 relative at N = 10⁴, so the back-end
+#: must stop tighter than that), with their settings: qpsolvers' Clarabel and OSQP, and
+#: ``"cvxpy"``, cvxpy with its Clarabel (Clarabel's settings).
+ACCURATE_QP_OPTIONS: dict[str, dict] = {
+    "clarabel": _CLARABEL_ACCURATE,
+    # Only equalities: the polish step solves the KKT system exactly, the
+    # ADMM iterations only need to get there.
+    "osqp": {"eps_abs": 1e-9, "eps_rel": 1e-9, "polish": True, "max_iter": 200000},
+    "cvxpy": _CLARABEL_ACCURATE,
+}
+
+#: The names of :data:`ACCURATE_QP_OPTIONS`, in its order.
+ACCURATE_QP_SOLVERS: tuple[str, ...] = tuple(ACCURATE_QP_OPTIONS)
 
 
 @dataclass(frozen=True)
@@ -213,6 +254,55 @@ def get_backend(name: str, interface: str = "cvxpy") -> Backend:
     hint = INSTALL_HINTS.get(name.lower(), "")
     hint = f"{hint} or pip install 'rpoplan[solvers]'" if hint else "pip install 'rpoplan[solvers]'"
     raise SolverNotFound(name, [b.name for b in pool], hint)
+
+
+def solver_options(interface: str, name: str) -> dict:
+    """A copy of the comparison settings of back-end ``name`` through ``interface``.
+
+    Parameters
+    ----------
+    interface : {"cvxpy", "qpsolvers"}
+    name : str
+        Back-end name, any case.
+
+    Returns
+    -------
+    options : dict
+        The back-end's keyword options from :data:`SOLVER_OPTIONS` (a new dict;
+        empty for back-ends run at their defaults).
+    """
+    return dict(SOLVER_OPTIONS.get((interface, name.lower()), {}))
+
+
+def accurate_qp_solvers() -> list[str]:
+    """The back-ends of :data:`ACCURATE_QP_SOLVERS` installed here, in its order.
+
+    ``"cvxpy"`` is always among them (cvxpy and Clarabel are dependencies of
+    rpoplan); the others when qpsolvers finds them (:func:`qp_backends`).
+
+    Returns
+    -------
+    names : list of str
+        Lower-case names accepted by :func:`accurate_qp_options`.
+    """
+    installed = {b.name for b in qp_backends()}
+    return [s for s in ACCURATE_QP_SOLVERS if s == "cvxpy" or s in installed]
+
+
+def accurate_qp_options(name: str) -> dict:
+    """A copy of the settings of :data:`ACCURATE_QP_OPTIONS` for back-end ``name``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`ACCURATE_QP_SOLVERS` (lower case).
+
+    Returns
+    -------
+    options : dict
+        Keyword options for :func:`rpoplan.backends.solve_qp` (a new dict).
+    """
+    return dict(ACCURATE_QP_OPTIONS[name])
 
 
 def available_solvers() -> dict[str, list[str]]:

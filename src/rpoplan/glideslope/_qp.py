@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import CrossCheckError, ScenarioError, SolverError, SolverNotFound
+from ..backends import ACCURATE_QP_SOLVERS
 from ._hyperbolic import shc
 from ._geometry import check_theta
 from ._modal import quadrature_nodes
@@ -41,17 +42,9 @@ from ._optimal import OptimalLaw, _check_span, optimal_solution
 
 __all__ = ["QP_SOLVERS", "QP_MAX_STEPS", "QPResult", "build_qp", "solve_qp", "predicted_error", "check_convergence"]
 
-#: Back-ends: qpsolvers' Clarabel and OSQP, and cvxpy (with its Clarabel).
-QP_SOLVERS = ("clarabel", "osqp", "cvxpy")
-
-# Tolerances: the discretisation error at N = 1e4 is ~1e-8 relative, so the
-# solvers must be tighter than that.
-_SETTINGS = {
-    "clarabel": dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10),
-    # Only equalities: the polish step solves the KKT system exactly, the
-    # ADMM iterations only need to get there.
-    "osqp": dict(eps_abs=1e-9, eps_rel=1e-9, polish=True, max_iter=200000),
-}
+#: Back-ends: qpsolvers' Clarabel and OSQP, and cvxpy (with its Clarabel), each with settings tighter
+#: than the discretisation error (the registry's :data:`~rpoplan.backends.ACCURATE_QP_OPTIONS`).
+QP_SOLVERS = ACCURATE_QP_SOLVERS
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
@@ -304,15 +297,13 @@ def predicted_error(sol, n: int) -> float:
 
 def _solve_backend(name, P, A, b):
     """x, the back-end's status, wall time through :func:`rpoplan.backends.solve_qp`; raises SolverError."""
-    from ..backends import solve_qp as backend_qp
+    from ..backends import accurate_qp_options, accurate_qp_solvers, solve_qp as backend_qp
 
-    import qpsolvers
-
-    if name != "cvxpy" and name not in qpsolvers.available_solvers:
-        raise SolverNotFound(name, [s for s in QP_SOLVERS if s == "cvxpy" or s in qpsolvers.available_solvers])
+    available = accurate_qp_solvers()
+    if name not in available:
+        raise SolverNotFound(name, available)
     nv = P.shape[0]
-    opts = _SETTINGS["clarabel" if name == "cvxpy" else name]
-    sol = backend_qp(P, np.zeros(nv), A, b, solver=name, options=opts,
+    sol = backend_qp(P, np.zeros(nv), A, b, solver=name, options=accurate_qp_options(name),
                      factor=block_factor(P) if name == "cvxpy" else None)
     if not sol.optimal:
         raise SolverError(

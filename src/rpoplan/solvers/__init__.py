@@ -30,15 +30,17 @@ from ..backends import (
     INSTALL_HINTS,
     PD_ONLY,
     PROBLEM_CLASSES,
+    SOLVER_OPTIONS,
     Backend,
     available_backends,
     available_solvers,
     conic_backends,
     get_backend,
     qp_backends,
+    solver_options,
 )
 from ._result import SOLVED, STATUSES, BackendResult
-from ._tolerances import DEFAULT_TOLERANCE, NON_UNIQUE_CLASSES, SOLVER_OPTIONS, TOLERANCES, Tolerance, solver_options, tolerance_for
+from ._tolerances import DEFAULT_TOLERANCE, NON_UNIQUE_CLASSES, TOLERANCES, Tolerance, tolerance_for
 
 __all__ = [
     "Backend",

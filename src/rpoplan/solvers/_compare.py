@@ -11,9 +11,9 @@ import numpy as np
 from .._errors import SolverNotFound
 from ._formulate import formulate
 from ._formulation import Formulation, Reference
-from ..backends import Backend, available_backends
+from ..backends import Backend, available_backends, solver_options
 from ._result import BackendResult
-from ._tolerances import Tolerance, solver_options, tolerance_for
+from ._tolerances import Tolerance, tolerance_for
 
 __all__ = ["solve_formulation", "cross_validate", "applicable_backends", "Comparison", "ComparisonRow"]
 
@@ -70,7 +70,7 @@ def solve_formulation(
     interface : {"cvxpy", "qpsolvers"}, optional
         Where to look the name up (default: both, cvxpy first).
     options : dict, optional
-        Back-end settings; default: those of :data:`~rpoplan.solvers.SOLVER_OPTIONS`.
+        Back-end settings; default: those of :data:`~rpoplan.backends.SOLVER_OPTIONS`.
 
     Returns
     -------

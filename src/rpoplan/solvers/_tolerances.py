@@ -1,4 +1,4 @@
-"""Agreement tolerances and comparison settings per back-end — the one place they live.
+"""Agreement tolerances per back-end — the one place they live.
 
 A back-end *agrees* with the reference when, at its returned point,
 
@@ -14,8 +14,9 @@ discretisation error, :attr:`Reference.objective_allowance`).
 Interior-point and active-set back-ends converge quadratically or finitely:
 they get :data:`DEFAULT_TOLERANCE`.  First-order (ADMM / proximal) methods
 converge linearly to their stopping tolerances, which is why they get
-tightened settings in :data:`SOLVER_OPTIONS` *and* looser tolerances here;
-each such entry says why.  Measured values: docs/solvers.md.
+tightened settings (:data:`rpoplan.backends.SOLVER_OPTIONS`, in the registry
+of back-end facts) *and* looser tolerances here; each such entry says why.
+Measured values: docs/solvers.md.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "TOLERANCES", "NON_UNIQUE_CLASSES", "SOLVER_OPTIONS", "tolerance_for", "solver_options"]
+__all__ = ["Tolerance", "DEFAULT_TOLERANCE", "TOLERANCES", "NON_UNIQUE_CLASSES", "tolerance_for"]
 
 
 @dataclass(frozen=True)
@@ -68,25 +69,6 @@ TOLERANCES: dict = {
 NON_UNIQUE_CLASSES = frozenset({"LP"})
 
 
-#: Comparison settings per (interface, name).  Interior-point and active-set
-#: back-ends run at their defaults (what a user gets); first-order ones are
-#: tightened, since at their defaults (eps ≈ 1e-4…1e-5) they only show how
-#: loose a default is (e.g. qpsolvers' OSQP: 2e-4 objective error on the
-#: numerical example, docs/solvers.md).
-SOLVER_OPTIONS: dict = {
-    ("cvxpy", "scs"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
-    ("cvxpy", "osqp"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 50_000, "polish": True},
-    ("cvxpy", "qpalm"): {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 50_000},
-    # cvxpy's ProxQP interface densifies P and A; its backend="sparse" path
-    # fails with proxsuite 0.8 (TypeError in proxqp.sparse.QP), so it stays dense.
-    ("cvxpy", "proxqp"): {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 50_000},
-    ("qpsolvers", "scs"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iters": 50_000},
-    ("qpsolvers", "osqp"): {"eps_abs": 1e-8, "eps_rel": 1e-8, "max_iter": 50_000, "polish": True},
-    ("qpsolvers", "qpalm"): {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iter": 50_000},
-    ("qpsolvers", "proxqp"): {"eps_abs": 1e-9, "eps_rel": 0.0, "max_iter": 50_000},
-}
-
-
 def tolerance_for(name: str, problem_class: str | None = None) -> Tolerance:
     """The tolerance of back-end ``name`` (any case) for ``problem_class``.
 
@@ -111,21 +93,3 @@ def tolerance_for(name: str, problem_class: str | None = None) -> Tolerance:
     if problem_class in NON_UNIQUE_CLASSES:
         tol = Tolerance(tol.objective, tol.residual, math.inf, tol.why + "; distance not tested (LP optima are faces)")
     return tol
-
-
-def solver_options(interface: str, name: str) -> dict:
-    """A copy of the comparison settings of back-end ``name`` through ``interface``.
-
-    Parameters
-    ----------
-    interface : {"cvxpy", "qpsolvers"}
-    name : str
-        Back-end name, any case.
-
-    Returns
-    -------
-    options : dict
-        The back-end's keyword options from :data:`SOLVER_OPTIONS` (a new dict;
-        empty for back-ends run at their defaults).
-    """
-    return dict(SOLVER_OPTIONS.get((interface, name.lower()), {}))
