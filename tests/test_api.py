@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import rpoplan
-from rpoplan.reference import DANNEMILLER_NUMERICAL_DV
+from rpoplan.reference import DANNEMILLER_NUMERICAL_DV, DANNEMILLER_NUMERICAL_DV_PRECISION, printed_tolerance
 
 from conftest import PROBLEMS
 
@@ -31,7 +31,8 @@ def test_plan_arrays_have_one_row_per_burn(plan):
     assert plan.names == ("NC", "NH", "NSR", "TPI", "TPF")
     # Against the paper at its printed precision (0.01 ft/s), through the arrays.
     for k, name in enumerate(plan.names):
-        np.testing.assert_allclose(plan.dv[k], DANNEMILLER_NUMERICAL_DV[name], atol=0.005 + 1e-9)
+        np.testing.assert_allclose(plan.dv[k], DANNEMILLER_NUMERICAL_DV[name],
+                                   atol=printed_tolerance(DANNEMILLER_NUMERICAL_DV_PRECISION))
     np.testing.assert_allclose(plan.magnitudes, np.linalg.norm(plan.dv, axis=1), rtol=1e-15)
     assert plan.total_dv == pytest.approx(plan.magnitudes.sum(), rel=1e-15)
     with pytest.raises(ValueError):

@@ -17,22 +17,25 @@ NUMEX = str(PROBLEMS / "dannemiller-numerical-example.toml")
 
 
 def test_solve_prints_the_table(capsys):
-    from rpoplan.reference import DANNEMILLER_NUMERICAL_DV
+    from rpoplan.reference import DANNEMILLER_NUMERICAL_DV, DANNEMILLER_NUMERICAL_DV_PRECISION, printed_tolerance
 
     assert main(["solve", NUMEX]) == 0
     out = capsys.readouterr().out
     assert "elevation@TPI" in out and "ft/s" in out
     # Every printed Δv row is the paper's value at its printed precision (0.01 ft/s).
+    tol = printed_tolerance(DANNEMILLER_NUMERICAL_DV_PRECISION)
     rows = {ln.split()[0]: [float(v) for v in ln.split()[2:5]] for ln in out.splitlines()
             if ln.split() and ln.split()[0] in DANNEMILLER_NUMERICAL_DV}
     assert set(rows) == set(DANNEMILLER_NUMERICAL_DV)
     for name, dv in rows.items():
-        assert all(abs(a - b) <= 0.005 + 1e-9 for a, b in zip(dv, DANNEMILLER_NUMERICAL_DV[name])), (name, dv)
+        assert all(abs(a - b) <= tol for a, b in zip(dv, DANNEMILLER_NUMERICAL_DV[name])), (name, dv)
     total = next(float(ln.split()[-1]) for ln in out.splitlines() if ln.startswith("total"))
     assert abs(total - 54.19) <= 0.005  # the paper's magnitudes sum to 54.17 when rounded first (errata 6)
 
 
 def test_solve_json_schema(capsys):
+    from rpoplan.reference import DANNEMILLER_NUMERICAL_DV, DANNEMILLER_NUMERICAL_DV_PRECISION, printed_tolerance
+
     assert main(["solve", NUMEX, "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert {"name", "length_unit", "method", "burns", "total_dv", "constraints"} <= set(d)
@@ -40,7 +43,8 @@ def test_solve_json_schema(capsys):
     assert [b["name"] for b in d["burns"]] == ["NC", "NH", "NSR", "TPI", "TPF"]
     assert set(d["burns"][0]) == {"name", "time", "dv", "magnitude"}
     assert len(d["burns"][2]["dv"]) == 3
-    assert d["burns"][0]["dv"][0] == pytest.approx(-18.96, abs=0.005)
+    assert d["burns"][0]["dv"][0] == pytest.approx(DANNEMILLER_NUMERICAL_DV["NC"][0],
+                                                   abs=printed_tolerance(DANNEMILLER_NUMERICAL_DV_PRECISION))
     assert set(d["constraints"][0]) == {"label", "target", "achieved", "residual", "unit"}
     assert {c["unit"] for c in d["constraints"]} == {"ft", "ft/s", "ft/s^2", "rad"}
     assert d["total_dv"] == pytest.approx(sum(b["magnitude"] for b in d["burns"]))

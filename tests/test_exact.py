@@ -21,7 +21,14 @@ from rpoplan import (
     load_scenario,
     solve_exact,
 )
-from rpoplan.reference import DANNEMILLER_NUMERICAL_A, DANNEMILLER_NUMERICAL_B, DANNEMILLER_NUMERICAL_DV
+from rpoplan.reference import (
+    DANNEMILLER_NUMERICAL_A,
+    DANNEMILLER_NUMERICAL_B,
+    DANNEMILLER_NUMERICAL_DV,
+    DANNEMILLER_NUMERICAL_DV_PRECISION,
+    DANNEMILLER_NUMERICAL_MATRIX_PRECISION,
+    printed_tolerance,
+)
 
 from conftest import PROBLEMS
 
@@ -35,7 +42,8 @@ def test_numerical_example_dv_matches_paper(numex_plan):
     # The paper prints Δv to 0.01 ft/s: a correct plan rounds to the printed value.
     for burn in numex_plan.burns:
         printed = np.array(DANNEMILLER_NUMERICAL_DV[burn.name])
-        assert np.all(np.abs(burn.dv - printed) <= 0.005 + 1e-9), (burn.name, burn.dv, printed)
+        assert np.all(np.abs(burn.dv - printed) <= printed_tolerance(DANNEMILLER_NUMERICAL_DV_PRECISION)), (
+            burn.name, burn.dv, printed)
     assert numex_plan.total_dv == pytest.approx(54.19, abs=0.005)
     assert max(numex_plan.max_residuals.values()) < 1e-8  # ft, ft/s, ft/s², rad
 
@@ -48,8 +56,9 @@ def test_numerical_example_prints_the_papers_A_and_B(numex_plan):
     )
     assert sysm.col_labels[:4] == ("NC.x", "NH.x", "NSR.x", "NSR.z")
     # Printed ×10⁴ with 4 decimals: agreement to half a unit of the last digit.
-    np.testing.assert_allclose(sysm.A / 1e4, DANNEMILLER_NUMERICAL_A, rtol=0, atol=0.5e-4 + 1e-12)
-    np.testing.assert_allclose(sysm.B / 1e4, DANNEMILLER_NUMERICAL_B, rtol=0, atol=0.5e-4 + 1e-12)
+    tol = printed_tolerance(DANNEMILLER_NUMERICAL_MATRIX_PRECISION)
+    np.testing.assert_allclose(sysm.A / 1e4, DANNEMILLER_NUMERICAL_A, rtol=0, atol=tol)
+    np.testing.assert_allclose(sysm.B / 1e4, DANNEMILLER_NUMERICAL_B, rtol=0, atol=tol)
     assert "NSR.z" in sysm.table("B") and "elevation@TPI" in sysm.table("A")
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rpoplan.reference import ZANETTI_CLARK as ZC
+from rpoplan.reference import ZANETTI_CLARK as ZC, printed_tolerance
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -372,22 +372,24 @@ def test_closed_loop_command_reproduces_open_loop():
 # gravity) dynamics with 1-s guidance; our figures are the CW values.
 def test_vbar_figures(vbar):
     c = compare_laws(vbar)
-    assert c.rpop.duration == pytest.approx(3000.0, abs=1e-6)
+    assert c.rpop.duration == pytest.approx(ZC['vbar']['duration'], abs=1e-6)  # 300 ft at 0.1 ft/s, exactly
     assert c.rpop.total_dv == pytest.approx(ZC['vbar']['rpop'][0], rel=5e-3)
     assert c.optimal.total_dv == pytest.approx(ZC['vbar']['optimal'][0], rel=5e-3)
-    assert 100 * c.dv_saving == pytest.approx(5.78, abs=0.1)  # percentage points
+    assert 100 * c.dv_saving == pytest.approx(ZC['vbar']['dv_saving_percent'], abs=0.1)  # percentage points
     assert c.rpop.integrated_u2 == pytest.approx(ZC['vbar']['rpop'][1], rel=5e-3)
     assert c.optimal.integrated_u2 == pytest.approx(ZC['vbar']['optimal'][1], rel=5e-3)
 
 
 def test_rbar_figures(rbar):
     c = compare_laws(rbar)
-    assert c.rpop.duration == pytest.approx(ZC['rbar']['duration'], abs=0.5)  # s, paper rounds to 1 s
+    printed = ZC['rbar']['precision']
+    assert c.rpop.duration == pytest.approx(ZC['rbar']['duration'], abs=printed_tolerance(printed['duration']))
     assert c.rpop.total_dv == pytest.approx(ZC['rbar']['rpop'][0], rel=5e-3)
     assert c.optimal.total_dv == pytest.approx(ZC['rbar']['optimal'][0], rel=5e-3)
     # The paper gives these to two significant figures: half a unit in the last place.
-    assert c.rpop.integrated_u2 == pytest.approx(ZC['rbar']['rpop'][1], abs=0.005)
-    assert c.optimal.integrated_u2 == pytest.approx(ZC['rbar']['optimal'][1], abs=0.00005)
+    assert c.rpop.integrated_u2 == pytest.approx(ZC['rbar']['rpop'][1], abs=printed_tolerance(printed['rpop'][1]))
+    assert c.optimal.integrated_u2 == pytest.approx(ZC['rbar']['optimal'][1],
+                                                    abs=printed_tolerance(printed['optimal'][1]))
 
 
 @pytest.mark.parametrize("which", ["vbar", "rbar"])

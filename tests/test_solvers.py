@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 import rpoplan
-from rpoplan.reference import DANNEMILLER_NUMERICAL_DV
+from rpoplan.reference import DANNEMILLER_NUMERICAL_DV, DANNEMILLER_NUMERICAL_DV_PRECISION, printed_tolerance
 from rpoplan import SolverError, SolverNotFound
 from rpoplan.cli import main
 from rpoplan.backends._registry import INSTALL_HINTS
@@ -43,6 +43,8 @@ from conftest import PROBLEMS
 KNOWN_CVXPY = ("CLARABEL", "ECOS", "SCS", "CVXOPT", "OSQP", "PIQP", "PROXQP", "QPALM", "DAQP", "HIGHS", "GLPK",
                "SCIPY", "MOSEK", "GUROBI", "QOCO")
 KNOWN_QP = ("clarabel", "cvxopt", "daqp", "ecos", "highs", "osqp", "piqp", "proxqp", "qpalm", "quadprog", "scs")
+# The paper's Δv agree to half a unit of their printed 0.01 ft/s.
+DV_TOL = printed_tolerance(DANNEMILLER_NUMERICAL_DV_PRECISION)
 INSTALLED = {b.key for b in available_backends()}
 ALL_KEYS = sorted({f"cvxpy:{n}" for n in KNOWN_CVXPY} | {f"qpsolvers:{n}" for n in KNOWN_QP} | INSTALLED)
 
@@ -155,7 +157,7 @@ def test_numerical_example_every_backend_agrees_with_exact_solve():
     # The reference is the paper's plan: every printed Δv component to its printed 0.01 ft/s.
     ref = system.dv_vectors(cmp_.reference.x)
     for b, v in zip(sc.burns, ref):
-        np.testing.assert_allclose(v, DANNEMILLER_NUMERICAL_DV[b.name], rtol=0, atol=0.005 + 1e-9)
+        np.testing.assert_allclose(v, DANNEMILLER_NUMERICAL_DV[b.name], rtol=0, atol=DV_TOL)
     expected = {b.key for b in available_backends() if b.accepts("QP")}
     assert {r.solver for r in cmp_.rows} == expected  # both interfaces, every QP-capable back-end
     # Every back-end's point, checked here rather than by the comparison's own verdict: it is the
@@ -166,7 +168,7 @@ def test_numerical_example_every_backend_agrees_with_exact_solve():
         assert r.result.status == "optimal", (r.solver, r.result.status, r.result.error)
         vecs = system.dv_vectors(r.result.x)
         for b, v in zip(sc.burns, vecs):
-            np.testing.assert_allclose(v, DANNEMILLER_NUMERICAL_DV[b.name], rtol=0, atol=0.005 + 1e-9)
+            np.testing.assert_allclose(v, DANNEMILLER_NUMERICAL_DV[b.name], rtol=0, atol=DV_TOL)
         states = rpoplan.propagate(sc.omega, sc.t0, sc.s0, [c.time for c in rows], [b.time for b in sc.burns], vecs)
         for c, st in zip(rows, states):
             scale = {"ft": 1e6, "ft/s": 1e3, "ft/s^2": 1.0}  # the example's own magnitudes

@@ -8,13 +8,15 @@ import numpy as np
 import pytest
 
 from rpoplan import ScenarioError, load_scenario
-from rpoplan.reference import ZANETTI_CLARK
+from rpoplan.reference import ZANETTI_CLARK, printed_tolerance
 from rpoplan.verify import PDGains, simulate_glideslope
 
 from conftest import PROBLEMS
 
-# Zanetti & Clark, "Guidance laws comparison" (rpoplan.reference): total Δv and ∫uᵀu per law.
+# Zanetti & Clark, "Guidance laws comparison" (rpoplan.reference): total Δv and ∫uᵀu per law,
+# and the unit of the last printed digit of each.
 PAPER = {(case, law): ZANETTI_CLARK[case][law] for case in ZANETTI_CLARK for law in ("rpop", "optimal")}
+PRECISION = {(case, law): ZANETTI_CLARK[case]["precision"][law] for case, law in PAPER}
 FILES = {case: v["file"] for case, v in ZANETTI_CLARK.items()}
 
 
@@ -35,9 +37,7 @@ def test_reproduces_the_papers_dv(runs, case):
     # Δv within the 0.25 % documented in docs/verification.md (measured −0.06 … −0.245 %).
     assert res.total_dv == pytest.approx(dv, rel=2.5e-3)
     # ∫uᵀu at the paper's printed precision: half a unit in its last printed digit.
-    half_ulp = {("vbar", "rpop"): 0.00005e-3, ("vbar", "optimal"): 0.00005e-3,
-                ("rbar", "rpop"): 0.005, ("rbar", "optimal"): 0.00005}[case]
-    assert res.integrated_u2 == pytest.approx(u2, abs=half_ulp)
+    assert res.integrated_u2 == pytest.approx(u2, abs=printed_tolerance(PRECISION[case][1]))
 
 
 @pytest.mark.parametrize("case", list(PAPER))
@@ -53,7 +53,8 @@ def test_meets_the_boundary_conditions(runs, case):
     e_t = np.array([-math.sin(th), math.cos(th)])
     assert np.max(np.abs(res.states[:, [0, 2]] @ e_t)) < 5e-4
     # The paper's 3000 s and 1791 s, at their printed precision (1 s).
-    assert res.duration == pytest.approx(3000.0 if case[0] == "vbar" else 1791.0, abs=0.5)
+    paper = ZANETTI_CLARK[case[0]]
+    assert res.duration == pytest.approx(paper["duration"], abs=printed_tolerance(paper["precision"]["duration"]))
     assert res.controls.shape == (len(res.times) - 1, 3)
 
 
@@ -88,5 +89,5 @@ def test_progress_bar_and_coarser_guidance(scenarios, capsys):
     simulate_glideslope(scenarios["vbar"], law="optimal", interval=10.0, progress=True)
     assert capsys.readouterr().err == ""  # not a terminal here
     assert len(res.times) == 301
-    # Zero-order hold over 10 s instead of 1 s changes the optimal Δv by well under 1 %.
-    assert res.total_dv == pytest.approx(0.2235, rel=0.01)
+    # Zero-order hold over 10 s instead of 1 s changes the optimal Δv by well under 1 % (of the paper's).
+    assert res.total_dv == pytest.approx(ZANETTI_CLARK["vbar"]["optimal"][0], rel=0.01)
