@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import CrossCheckError, ScenarioError, SolverError, SolverNotFound
+from ..backends import ACCURATE_QP_SOLVERS
 from ._hyperbolic import shc
 from ._geometry import check_theta
 from ._modal import quadrature_nodes
@@ -41,24 +42,15 @@ from ._optimal import OptimalLaw, _check_span, optimal_solution
 
 __all__ = ["QP_SOLVERS", "QP_MAX_STEPS", "QPResult", "build_qp", "solve_qp", "predicted_error", "check_convergence"]
 
-#: Back-ends: qpsolvers' Clarabel and OSQP, and cvxpy (with its Clarabel).
-QP_SOLVERS = ("clarabel", "osqp", "cvxpy")
-
-# Tolerances: the discretisation error at N = 1e4 is ~1e-8 relative, so the
-# solvers must be tighter than that.
-_SETTINGS = {
-    "clarabel": dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10),
-    # Only equalities: the polish step solves the KKT system exactly, the
-    # ADMM iterations only need to get there.
-    "osqp": dict(eps_abs=1e-9, eps_rel=1e-9, polish=True, max_iter=200000),
-}
+#: Back-ends: qpsolvers' Clarabel and OSQP, and cvxpy (with its Clarabel), each with settings tighter
+#: than the discretisation error (the registry's :data:`~rpoplan.backends.ACCURATE_QP_OPTIONS`).
+QP_SOLVERS = ACCURATE_QP_SOLVERS
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
-#: Most QP steps accepted: the sparse problem holds ~40 N doubles and ints (30 MB at 10⁵).
-#: Measured with Clarabel on the bundled approaches (2-core machine): 0.6 s of CPU at 10⁴,
-#: 2.8 s at 10⁵; the V-bar at 10⁶ took 9 minutes and 3.3 GB to end AlmostSolved (10⁷ ended in
-#: MemoryError), so 10⁶ was a hang, not a bound.  The O(h²) error is ~1e-10 relative at 10⁵.
+#: Most QP steps accepted: the sparse problem holds ~40 N doubles and ints, and the back-ends' time
+#: and memory grow with N until, an order of magnitude beyond this, a solve no longer ends in a useful
+#: time (Clarabel ends AlmostSolved, or memory runs out); the O(h²) error is already ~1e-10 relative here.
 QP_MAX_STEPS = 100_000
 #: Relative half-width of the band around the predicted (J_N − J*)/J* the cross-check accepts.
 #: The next-order terms measured are ≈ 1/N² (1.01e-2 at N = 10, from the boundary conditions)
@@ -313,16 +305,14 @@ def predicted_error(sol, n: int) -> float:
 
 def _solve_backend(name, P, A, b):
     """x, the back-end's status, wall time through :func:`rpoplan.backends.solve_qp`; raises SolverError."""
-    from ..backends import solve_qp as backend_qp
+    from ..backends import accurate_qp_options, accurate_qp_solvers, solve_qp as backend_qp
 
-    import qpsolvers
-
-    if name != "cvxpy" and name not in qpsolvers.available_solvers:
-        raise SolverNotFound(name, [s for s in QP_SOLVERS if s == "cvxpy" or s in qpsolvers.available_solvers])
+    available = accurate_qp_solvers()
+    if name not in available:
+        raise SolverNotFound(name, available)
     nv = P.shape[0]
-    opts = _SETTINGS["clarabel" if name == "cvxpy" else name]
-    sol = backend_qp(P, np.zeros(nv), A, b, solver=name, options=opts,
-                     factor=_block_factor(P) if name == "cvxpy" else None)
+    sol = backend_qp(P, np.zeros(nv), A, b, solver=name, options=accurate_qp_options(name),
+                     factor=block_factor(P) if name == "cvxpy" else None)
     if not sol.optimal:
         raise SolverError(
             f"{name} did not solve the glideslope QP ({sol.status}; {sol.error or sol.raw_status}); try fewer steps"
@@ -333,8 +323,21 @@ def _solve_backend(name, P, A, b):
     return sol.x, sol.raw_status or sol.status, sol.time_s
 
 
-def _block_factor(P) -> sp.csc_matrix:
-    """F with FᵀF = P for the block-diagonal P of :func:`build_qp` (3×3 blocks)."""
+def block_factor(P) -> sp.csc_matrix:
+    """F with FᵀF = P for the block-diagonal P of :func:`build_qp` (identical PSD 3×3 blocks).
+
+    The cvxpy back-end and the cross-validation pose the objective as ½‖F x‖².
+
+    Parameters
+    ----------
+    P : scipy.sparse matrix, (3N + 2, 3N + 2)
+        The cost matrix of :func:`build_qp`.
+
+    Returns
+    -------
+    F : scipy.sparse.csc_matrix, (3N, 3N + 2)
+        One 3×3 block per step, Fbᵀ Fb = the step's block of P.
+    """
     nv = P.shape[0]
     n = (nv - 2) // 3
     B = P[:3, :3].toarray()
