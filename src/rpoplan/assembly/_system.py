@@ -61,7 +61,7 @@ class LinearSystem:
 
         The epochs, rows and burns must be the scenario's own (the caller's promise: A and B are kept, with
         the memoised diagnosis and influence, which depend on them only).  A field copy, not
-        ``dataclasses.replace``, which re-reads the fields on every call (a re-solve's budget is ~100 µs).
+        ``dataclasses.replace``, which re-reads the fields on every call (a sweep re-solves thousands of times).
 
         Parameters
         ----------

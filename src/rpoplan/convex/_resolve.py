@@ -92,7 +92,7 @@ def resolve(model, s0=None, s_c=None, *, strategy: str = "auto", **solve_options
         s_new = model.system.s_c if s_c is None else np.array([c.value for c in sc.constraints], dtype=float)
         model.system = model.system.with_scenario(sc, s_new)
     # Shapes and finiteness were checked above (with_initial_state, _scenario_with_targets):
-    # save_value skips cvxpy's per-assignment validation, a third of a small re-solve.
+    # save_value skips cvxpy's per-assignment validation, which would dominate a small re-solve.
     model.s0.save_value(np.array(sc.s0, dtype=float))
     model.s_c.save_value(np.array(model.system.s_c, dtype=float))
     reason = "requested" if strategy == "full" else active_set_blocker(model, solve_options)

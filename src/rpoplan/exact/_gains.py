@@ -13,9 +13,9 @@ from ._threads import cpu_count, workers
 
 __all__ = ["ExactGains", "precompute_gains"]
 
-# Rows per block in ExactGains.solve: a 4096-row block stays in L2; larger
-# blocks were measured 3× slower here while BLAS threads each call
-# (benchmarks/bench_core.py); with BLAS held to one thread 32768 is best.
+# Rows per block in ExactGains.solve: a 4096-row block stays in L2, which matters
+# while BLAS threads each call; with BLAS held to one thread larger blocks are
+# better (benchmarks/bench_core.py measures both).
 _CHUNK = 4096
 _CHUNK_THREADED = 32768
 # Threads pay off only above this many rows each.

@@ -54,8 +54,8 @@ def _frozen(cls, **fields):
     """An instance of the frozen dataclass ``cls`` with every field given, without its ``__init__``.
 
     make_plan builds one Plan, a BurnResult per firing burn and a ConstraintResult per constraint on every
-    re-solve of a sweep; the frozen ``__init__`` sets each field through ``object.__setattr__``, a fifth of
-    the re-solve's own time.  The object is the same (fields in ``__dict__``, still frozen); the callers
+    re-solve of a sweep; the frozen ``__init__`` sets each field through ``object.__setattr__``, a large
+    share of a small re-solve's own time.  The object is the same (fields in ``__dict__``, still frozen); the callers
     pass every field, so no default is skipped.
     """
     out = object.__new__(cls)

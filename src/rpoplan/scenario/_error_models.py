@@ -307,7 +307,7 @@ def direction_moment(mean, cov) -> np.ndarray:
     one = 1.0 + lam[:, None] * (2.0 * s)
     inv = 1.0 / one
     mm = b[:, None] * inv
-    # log(g(s) ds/dy); Π(1 + 2sλ_j) ≤ (1 + 2e40)³ stays finite, and one log per node is a third of the cost
+    # log(g(s) ds/dy); Π(1 + 2sλ_j) ≤ (1 + 2e40)³ stays finite, and one log per node instead of three saves work
     w = np.exp(y - 0.5 * np.log(one[0] * one[1] * one[2]) - s * (b @ mm))
     M = (mm * w) @ mm.T
     M.flat[::4] += (lam[:, None] * inv) @ w  # the diagonal

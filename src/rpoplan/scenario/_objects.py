@@ -544,7 +544,7 @@ class Scenario(_Picklable):
         s.setflags(write=False)
         # The chaser's inertial state no longer matches a new s0: drop it (the target's orbit stays).
         orbits = None if self.orbits is None else dataclasses.replace(self.orbits, chaser=None)
-        # dataclasses.replace re-reads the fields on every call (a tenth of a sweep's re-solve); the copy takes
+        # dataclasses.replace re-reads the fields on every call (a sweep re-solves thousands of times); the copy takes
         # the fields only, so nothing derived from the old s0 could come along.
         new = object.__new__(Scenario)
         new.__dict__.update({k: self.__dict__[k] for k in _SCENARIO_FIELDS}, s0=s, orbits=orbits)

@@ -118,7 +118,7 @@ def direct_ok(model, solver: str | None) -> bool:
 
     Without a burn-time grid the active-set path's set is every burn whatever
     the previous sample was, so it is one direct Clarabel call on prebuilt data
-    (about 3× faster than cvxpy's round trip) and still history-free.
+    (no cvxpy round trip) and still history-free.
     """
     return (
         getattr(model, "grid", None) is None
