@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import ScenarioError
+from .._validate import positive
 from ._kepler import check_eccentricity, mean_from_true, true_from_mean
 from ._model import RelativeModel
 
@@ -70,16 +71,6 @@ _MEMO_FACTORS = 64
 
 #: Nodes per revolution of the tabulated phase Ψ(θ) (see :meth:`YAModel.phase_span`).
 PHASE_TABLE = 2048
-
-
-def _positive(v, field_name: str, unit: str) -> float:
-    try:
-        x = float(v)
-    except (TypeError, ValueError):
-        raise ScenarioError(f"expected a number in {unit}, got {v!r} ({type(v).__name__})", field=field_name) from None
-    if not (math.isfinite(x) and x > 0.0):
-        raise ScenarioError(f"must be finite and > 0 {unit}, got {x!r}", field=field_name)
-    return x
 
 
 def _k2(a: float, e: float, mu: float) -> float:
@@ -165,7 +156,7 @@ def ya_transformed(theta_to, theta_from, tau, *, e: float, a: float, mu: float) 
         Transition of [ỹ, ỹ′].
     """
     e = check_eccentricity(e, "e")
-    J = _k2(_positive(a, "a", "m"), e, _positive(mu, "mu", "m^3/s^2")) * np.asarray(tau, dtype=float)
+    J = _k2(positive(a, "a", "m"), e, positive(mu, "mu", "m^3/s^2")) * np.asarray(tau, dtype=float)
     return _inplane(e, theta_to, theta_from, J), _outplane(theta_to, theta_from)
 
 
@@ -253,7 +244,7 @@ def ya_stm(theta_to, theta_from, tau, *, e: float, a: float, mu: float) -> np.nd
     ndarray, shape ``broadcast(theta_to, theta_from, tau).shape + (6, 6)``
     """
     e = check_eccentricity(e, "e")
-    return _stm(e, _k2(_positive(a, "a", "m"), e, _positive(mu, "mu", "m^3/s^2")), theta_to, theta_from, tau)
+    return _stm(e, _k2(positive(a, "a", "m"), e, positive(mu, "mu", "m^3/s^2")), theta_to, theta_from, tau)
 
 
 @dataclass(frozen=True)
@@ -284,9 +275,9 @@ class YAModel(RelativeModel):
     label = "YA"
 
     def __post_init__(self):
-        object.__setattr__(self, "a", _positive(self.a, "target.semi_major_axis", "m"))
+        object.__setattr__(self, "a", positive(self.a, "target.semi_major_axis", "m"))
         object.__setattr__(self, "e", check_eccentricity(self.e))
-        object.__setattr__(self, "mu", _positive(self.mu, "target.mu", "m^3/s^2"))
+        object.__setattr__(self, "mu", positive(self.mu, "target.mu", "m^3/s^2"))
         for k in ("t_ref", "theta_ref"):
             v = float(getattr(self, k))
             if not math.isfinite(v):

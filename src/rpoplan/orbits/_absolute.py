@@ -19,6 +19,7 @@ import numpy as np
 
 from .._errors import ScenarioError
 from .._units import MIN_ALTITUDE
+from .._validate import number, real
 from ..dynamics._kepler import true_from_mean
 from ._elements import elements_to_state, state_to_elements
 from ._frames import check_relative_frame, inertial_to_lvlh
@@ -79,10 +80,7 @@ class Orbits:
 
 
 def _num(t, k, f):
-    v = t[k]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ScenarioError(f"expected a finite number, got {v!r}", field=f"{f}.{k}")
-    return float(v)
+    return number(t[k], f"{f}.{k}")
 
 
 def _angle(t, name, f, required=True):
@@ -99,10 +97,10 @@ def _angle(t, name, f, required=True):
 
 def _vec(t, k, f, unit):
     v = t.get(k)
-    if not isinstance(v, list) or len(v) != 3 or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(float(x)) for x in v):
+    xs = [real(x) for x in v] if isinstance(v, list) and len(v) == 3 else []
+    if not xs or not all(x is not None and math.isfinite(x) for x in xs):
         raise ScenarioError(f"expected 3 finite numbers in {unit}, got {v!r}", field=f"{f}.{k}")
-    return [float(x) for x in v]
+    return xs
 
 
 def absolute_state(t: Mapping[str, Any], f: str, epoch: _dt.datetime, mu_km: float, r_body_km: float,

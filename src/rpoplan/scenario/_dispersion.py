@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import ScenarioError, suggest
+from .._validate import type_name, whole
 from ._error_models import (
     DEFAULT_GUIDANCE,
     ExecutionError,
@@ -429,23 +430,25 @@ def _short(v: Any, limit: int = 60) -> str:
 def _check_seed(seed: Any, field: str) -> int | None:
     if seed is None:
         return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ScenarioError(f"must be an integer ≥ 0, got {seed!r} ({type(seed).__name__})", field=field)
-    return int(seed)
+    s = whole(seed)
+    if s is None or s < 0:
+        raise ScenarioError(f"must be an integer ≥ 0, got {seed!r} ({type_name(seed)})", field=field)
+    return s
 
 
 def _check_samples(n: Any, field: str) -> int | None:
     if n is None:
         return None
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise ScenarioError(f"must be a whole number ≥ 1, got {n!r} ({type(n).__name__})", field=field)
-    if n <= 0:
-        raise ScenarioError(f"must be ≥ 1, got {n}; ask for at least one sample", field=field)
-    if n > MAX_SAMPLES:
+    k = whole(n)
+    if k is None:
+        raise ScenarioError(f"must be a whole number ≥ 1, got {n!r} ({type_name(n)})", field=field)
+    if k <= 0:
+        raise ScenarioError(f"must be ≥ 1, got {k}; ask for at least one sample", field=field)
+    if k > MAX_SAMPLES:
         raise ScenarioError(
-            f"{count_text(n)} samples is more than a sweep can count exactly (2⁵³ = {MAX_SAMPLES:.3g});"
+            f"{count_text(k)} samples is more than a sweep can count exactly (2⁵³ = {MAX_SAMPLES:.3g});"
             " ask for fewer samples", field=field)
-    return int(n)
+    return k
 
 
 def count_text(n: int) -> str:

@@ -2,17 +2,19 @@
 
 Each raises :class:`rpoplan.ScenarioError` naming the field, the value (with
 its type) and the fix, so all tables of a scenario file fail the same way.
+The number checks (:func:`number`, :func:`positive`) live in :mod:`rpoplan._validate`,
+below the dynamics and orbits layers that use them too.
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 from typing import Any, Mapping
 
 import numpy as np
 
 from .._errors import ScenarioError, suggest
+from .._validate import number, positive, type_name
 
 __all__ = ["PHASE_RESOLUTION", "MAX_PHASE", "epoch", "type_name", "number", "positive", "string", "table", "check_keys", "exactly_one", "keys", "vec3", "event_time", "components"]
 
@@ -47,32 +49,6 @@ def epoch(t: float, field: str, *, omega: float, t0: float = 0.0, what: str = "t
             field=field,
         )
     return t
-
-
-def type_name(v: Any) -> str:
-    return type(v).__name__
-
-
-def number(v: Any, field: str) -> float:
-    # bool is an int subclass in Python; a TOML `true` is never a number here.
-    # numbers.Real also admits numpy scalars (arrays passed through the API).
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
-        raise ScenarioError(f"expected a number, got {v!r} ({type_name(v)})", field=field)
-    try:
-        x = float(v)
-    except OverflowError:  # a TOML integer beyond double range (e.g. 10**400)
-        raise ScenarioError(f"must be finite, got an integer of {len(str(abs(v)))} digits", field=field) from None
-    if not math.isfinite(x):
-        raise ScenarioError(f"must be finite, got {x!r}", field=field)
-    return x
-
-
-def positive(v: Any, field: str, unit: str) -> float:
-    """A finite number > 0 (in ``unit``, named in the message), else a ScenarioError naming the field."""
-    x = number(v, field)
-    if x <= 0.0:
-        raise ScenarioError(f"must be > 0 {unit}, got {x!r}", field=field)
-    return x
 
 
 def string(v: Any, field: str) -> str:

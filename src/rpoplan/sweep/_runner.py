@@ -20,6 +20,7 @@ import numpy as np
 from .._errors import ScenarioError, SolverError
 from .._methods import METHODS, check_method
 from .._progress import make_progress
+from .._validate import real, whole
 from ..scenario import Scenario, load_scenario
 from ._budget import DEFAULT_MAX_FAILURE_RATE, DEFAULT_TIME_LIMIT, check_disk, check_memory, check_time, fmt_duration
 from ..scenario._dispersion import BLOCK, Dispersion, check_reach, resolve_dispersion
@@ -152,15 +153,15 @@ class _Accumulator:
 
 # --------------------------------------------------------------------------- checks
 def _check_int(v, name: str, minimum: int) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
+    n = whole(v)
+    if n is None or n < minimum:
         raise ScenarioError(f"{name} must be a whole number ≥ {minimum}, got {v!r}", field=name)
-    return int(v)
+    return n
 
 
 def _check_real(v, name: str, lo: float, hi: float, *, lo_open: bool = False, fix: str = "") -> float:
-    ok = isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-    x = float(v) if ok else float("nan")
-    if not (ok and math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi):
+    x = real(v)
+    if x is None or not (math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi):
         lo_s = f"> {lo:g}" if lo_open else f"≥ {lo:g}"
         hi_s = "finite" if hi == math.inf else f"≤ {hi:g}"
         raise ScenarioError(f"{name} must be a number {lo_s} and {hi_s}, got {v!r}{fix}", field=name)
