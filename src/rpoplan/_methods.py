@@ -8,13 +8,13 @@ from __future__ import annotations
 
 from ._errors import ScenarioError, suggest
 
-__all__ = ["METHODS", "CONVEX_OBJECTIVES", "check_method"]
+__all__ = ["METHODS", "CONVEX_METHODS", "check_method"]
 
 #: Convex method → its objective kind: ``l2`` Σ‖Δv_k‖₂ (SOCP), ``l1`` Σ‖Δv_k‖₁ (LP), ``energy`` Σ‖Δv_k‖₂² (QP).
-CONVEX_OBJECTIVES = {"min-fuel": "l2", "min-fuel-l1": "l1", "min-energy": "energy"}
+CONVEX_METHODS = {"min-fuel": "l2", "min-fuel-l1": "l1", "min-energy": "energy"}
 
 #: Every targeting method.
-METHODS = ("exact", *CONVEX_OBJECTIVES)
+METHODS = ("exact", *CONVEX_METHODS)
 
 # Names that once were methods, and what they are now.
 _RETIRED = {

@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-from .._methods import CONVEX_OBJECTIVES
+from .._methods import CONVEX_METHODS  # re-exported: the convex modules and rpoplan.convex read it here
 
 __all__ = ["CONVEX_METHODS", "DEFAULT_TOL", "REDUCED_SETTINGS", "RESOLVE_SETTINGS", "MAX_PATH_ROUNDS",
            "RESOLVE_STRATEGIES"]
-
-#: method → objective kind (one home: :data:`rpoplan._methods.CONVEX_OBJECTIVES`)
-CONVEX_METHODS = CONVEX_OBJECTIVES
 
 #: Relative equality residual accepted after polishing (|B dv − rhs|_i over
 #: ‖B_i‖‖dv‖ + |rhs_i|, see :meth:`ConvexModel.relative_residual`).

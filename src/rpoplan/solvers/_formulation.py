@@ -41,22 +41,18 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .._methods import CONVEX_METHODS
 
 __all__ = ["Formulation", "Reference", "CvxpyProblem", "QPData", "FORMULATION_OF_METHOD", "KINDS", "REFERENCE_OPTIONS"]
 
-KINDS = ("exact-equality", "min-fuel", "min-fuel-l1", "min-energy", "glideslope-qp")
+#: User-facing method name → kind (``rpoplan compare --method``): the targeting methods of
+#: :data:`rpoplan._methods.METHODS` (a convex method's kind is its name) and the glideslope QP.
+FORMULATION_OF_METHOD = {"exact": "exact-equality", **{m: m for m in CONVEX_METHODS}, "glideslope": "glideslope-qp"}
 
-#: User-facing method name → kind (``rpoplan compare --method``).
-FORMULATION_OF_METHOD = {
-    "exact": "exact-equality",
-    "min-fuel": "min-fuel",
-    "min-fuel-l1": "min-fuel-l1",
-    "min-energy": "min-energy",
-    "glideslope": "glideslope-qp",
-}
+KINDS = tuple(FORMULATION_OF_METHOD.values())
 
-# kind → rpoplan.convex method
-_CONVEX_METHOD = {"exact-equality": "min-energy", "min-fuel": "min-fuel", "min-fuel-l1": "min-fuel-l1", "min-energy": "min-energy"}
+# kind → rpoplan.convex method: the square system is posed as min-energy (module docstring)
+_CONVEX_METHOD = {"exact-equality": "min-energy", **{m: m for m in CONVEX_METHODS}}
 
 #: Tight Clarabel settings of the reference solve (via cvxpy).  1e-11 is
 #: what Clarabel reaches on these problems without stopping "AlmostSolved".
