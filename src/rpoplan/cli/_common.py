@@ -1,4 +1,5 @@
-"""What every subcommand shares: output checks before work, strict JSON, notes on stderr."""
+"""What every subcommand shares: output checks before work, the scenario of a planning subcommand, strict JSON,
+notes on stderr."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import contextlib
 import json
 import sys
 
-__all__ = ["check_outputs", "print_json", "note", "options_named"]
+__all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named"]
 
 
 def check_outputs(args) -> None:
@@ -35,6 +36,31 @@ def check_outputs(args) -> None:
             check_report_path(args.report, figure=getattr(args, "plot", None))
     except OutputPathError as exc:
         raise exc.for_option("--report") from None
+
+
+def load_targeted(path):
+    """The scenario of a subcommand that plans burns; a glideslope approach is sent to ``rpoplan glideslope``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The scenario file.
+
+    Returns
+    -------
+    scenario : Scenario
+    """
+    from .._errors import ScenarioError
+    from ..scenario import load_scenario
+
+    sc = load_scenario(path)
+    # A [glideslope] table alone has no burns or constraints: the planners would only say "add [[constraint]]".
+    if "glideslope" in sc.extensions and not sc.constraints:
+        raise ScenarioError(
+            "this is a glideslope scenario (no burns or constraints to target): run 'rpoplan glideslope' on it",
+            field="constraint",
+        )
+    return sc
 
 
 def print_json(doc) -> None:

@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 
-from ._common import check_outputs, print_json
+from ._common import check_outputs, load_targeted, print_json
 
 __all__ = ["configure", "run", "print_lincov", "HELP"]
 
@@ -146,11 +146,10 @@ def run(args) -> int:
     import warnings
 
     from ..lincov import LinCovWarning, linear_covariance
-    from ..scenario import load_scenario
     from ..scenario._dispersion import resolve_dispersion
 
     check_outputs(args)
-    sc = load_scenario(args.problem)
+    sc = load_targeted(args.problem)
     disp = resolve_dispersion(sc, None)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", LinCovWarning)  # printed below from res.warnings, one line each

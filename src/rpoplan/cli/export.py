@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from .._methods import METHODS
-from ._common import options_named
+from ._common import load_targeted, options_named
 
 __all__ = ["configure", "run", "HELP"]
 
@@ -60,9 +60,8 @@ def run(args) -> int:
         raise ScenarioError(f"--step must be a positive number of seconds, got {args.step!r}", field="--step")
     from .._solve import solve
     from ..export import ephemerides, write_csv, write_oem, write_opm
-    from ..scenario import load_scenario
 
-    sc = load_scenario(args.problem)
+    sc = load_targeted(args.problem)
     absolute = sc.orbits is not None and sc.orbits.chaser is not None
     if ("oem" in outs or "opm" in outs) and not absolute:
         raise ScenarioError("an OEM or OPM needs inertial states: give the scenario an epoch, the [target]'s orbit"
@@ -101,7 +100,8 @@ def run(args) -> int:
     if "oem" in outs:
         write_oem(plan, outs["oem"], source=source, eph=eph, notes=notes)
     if "opm" in outs:
-        write_opm(plan, outs["opm"], source=source, man_frame=args.opm_frame, eph=eph, notes=notes)
+        with options_named({"man_frame": "--opm-frame"}):
+            write_opm(plan, outs["opm"], source=source, man_frame=args.opm_frame, eph=eph, notes=notes)
     if "csv" in outs:
         write_csv(plan, outs["csv"], step=args.step, source=source, eph=eph if source == "truth" else None)
     if not args.quiet:

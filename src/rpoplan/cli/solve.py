@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from .._methods import METHODS
-from ._common import check_outputs, note, options_named, print_json
+from ._common import check_outputs, load_targeted, note, options_named, print_json
 
 __all__ = ["configure", "run", "print_plan", "HELP"]
 
@@ -67,8 +67,6 @@ def trajectory_doc(plan, step: float) -> dict:
 
 def run(args) -> int:
     """Run ``rpoplan solve``; RpoplanError propagates to the CLI's handler."""
-    from .. import scenario as _scenario
-
     check_outputs(args)
     if args.trajectory is not None and not args.json:
         from .._errors import ScenarioError
@@ -83,7 +81,7 @@ def run(args) -> int:
             " min-fuel-l1, min-energy) to choose a convex back-end",
             field="--solver",
         )
-    sc = _scenario.load_scenario(args.problem)
+    sc = load_targeted(args.problem)
     if args.method == "exact":
         from ..exact import solve_exact
 

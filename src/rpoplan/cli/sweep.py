@@ -241,9 +241,9 @@ def run(args) -> int:
     import warnings
 
     from .._errors import OutputPathError, ScenarioError
-    from ..scenario import load_scenario
     from ..sweep import Dispersion, SweepError, SweepWarning, sweep
     from ..sweep._stop import Stop, exit_status
+    from . import _common
 
     # Every output name before any work.
     try:
@@ -265,7 +265,7 @@ def run(args) -> int:
             check_save_path(args.save)
     except OutputPathError as exc:
         raise exc.for_option(flag) from None
-    sc = load_scenario(args.problem)
+    sc = _common.load_targeted(args.problem)
     disp = sc.extensions.get("dispersion")
     extra = {} if disp is None else {"seed": disp.seed, "samples": disp.samples}
     table = disp

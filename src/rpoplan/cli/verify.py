@@ -111,7 +111,6 @@ def truth_terms(text):
 def run(args) -> int:
     """Run ``rpoplan verify``; RpoplanError propagates to the CLI's handler."""
     from .._solve import solve
-    from ..scenario import load_scenario
     from . import _common
     from ..verify import TruthModel, iterate, verify
 
@@ -122,7 +121,7 @@ def run(args) -> int:
         raise ScenarioError(f"--solver {args.solver} has no effect with the exact method; add --method min-fuel"
                             " (or min-fuel-l1, min-energy)", field="--solver")
     terms = truth_terms(getattr(args, "truth", None))
-    sc = load_scenario(args.problem)
+    sc = _common.load_targeted(args.problem)
     if args.frame is None:
         args.frame = sc.orbits.relative_frame if sc.orbits is not None else "curvilinear"
     truth = TruthModel.from_scenario(sc, frame=args.frame, terms=terms)

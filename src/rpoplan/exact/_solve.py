@@ -23,11 +23,6 @@ def as_system(obj) -> LinearSystem:
 
 def check_square(system: LinearSystem, max_condition: float) -> Controllability:
     n, m = system.shape
-    if n == 0 and "glideslope" in system.scenario.extensions:
-        raise ScenarioError(
-            "this is a glideslope scenario (no burns or constraints to target): run 'rpoplan glideslope' on it",
-            field="constraint",
-        )
     if n == 0:
         raise ScenarioError("the scenario has no constraints; add [[constraint]] tables", field="constraint")
     if m == 0:
@@ -63,7 +58,7 @@ def solve_exact(scenario, *, max_condition: float = MAX_CONDITION) -> Plan:
     Raises
     ------
     ScenarioError
-        No constraints or no burns (or a glideslope scenario).
+        No constraints or no burns.
     NotSquareError
         The numbers of constraints and burn components differ.
     UncontrollableError

@@ -142,7 +142,7 @@ def opm_text(sc, plan, eph, ids: dict, created: _dt.datetime, spacecraft: dict, 
     str
     """
     if man_frame not in MAN_FRAMES:
-        raise ScenarioError(f"unknown maneuver frame {man_frame!r}; use RSW or TNW", field="--opm-frame")
+        raise ScenarioError(f"unknown maneuver frame {man_frame!r}; use RSW or TNW", field="man_frame")
     o = sc.orbits
     ep = o.epoch
     X0 = o.chaser / 1000.0

@@ -53,7 +53,7 @@ def _plotly():
     except ImportError:
         from .._errors import MissingDependency
 
-        raise MissingDependency("the HTML viewer (--html)", "plotly", extra="viewer") from None
+        raise MissingDependency("the HTML viewer", "plotly", extra="viewer") from None
     return go, make_subplots
 
 

@@ -40,7 +40,7 @@ def _import_distributed():
     try:
         import distributed
     except ImportError:
-        raise RpoplanError(f"--dask needs dask.distributed, which is not installed: {_INSTALL}") from None
+        raise RpoplanError(f"a sweep on Dask needs dask.distributed, which is not installed: {_INSTALL}") from None
     return distributed
 
 
