@@ -10,32 +10,51 @@ import sys
 __all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named"]
 
 
+def _figure(args):
+    from ..plotting import check_figure_path
+
+    check_figure_path(args.plot)
+
+
+def _html(args):
+    from ..plotting import check_html_path
+
+    check_html_path(args.html)
+
+
+def _report(args):
+    from ..report import check_report_path
+
+    check_report_path(args.report, figure=getattr(args, "plot", None))
+
+
+def _save(args):
+    from ..sweep._save import check_save_path
+
+    check_save_path(args.save)
+
+
+#: Output option → its check, in the order they are checked.
+_OUTPUTS = {"plot": _figure, "html": _html, "report": _report, "save": _save}
+
+
 def check_outputs(args) -> None:
-    """Reject unusable output names before any work is done (the error names the option)."""
+    """Reject unusable output names before any work is done (the error names the option).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        A subcommand's arguments; those of ``--plot``, ``--html``, ``--report`` and ``--save`` it has are checked.
+    """
     from .._errors import OutputPathError
 
     # The checkers are imported only for the options given: the plain exact path stays numpy-only.
-    try:
-        if getattr(args, "plot", None):
-            from ..plotting import check_figure_path
-
-            check_figure_path(args.plot)
-    except OutputPathError as exc:
-        raise exc.for_option("--plot") from None
-    try:
-        if getattr(args, "html", None):
-            from ..plotting import check_html_path
-
-            check_html_path(args.html)
-    except OutputPathError as exc:
-        raise exc.for_option("--html") from None
-    try:
-        if getattr(args, "report", None):
-            from ..report import check_report_path
-
-            check_report_path(args.report, figure=getattr(args, "plot", None))
-    except OutputPathError as exc:
-        raise exc.for_option("--report") from None
+    for name, check in _OUTPUTS.items():
+        if getattr(args, name, None):
+            try:
+                check(args)
+            except OutputPathError as exc:
+                raise exc.for_option("--" + name) from None
 
 
 def load_targeted(path):

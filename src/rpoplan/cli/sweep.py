@@ -245,26 +245,7 @@ def run(args) -> int:
     from ..sweep._stop import Stop, exit_status
     from . import _common
 
-    # Every output name before any work.
-    try:
-        if args.plot:
-            from .._outputs import check_output_path
-            from ..plotting import FIGURE_FORMATS
-
-            flag = "--plot"
-            check_output_path(args.plot, FIGURE_FORMATS, "a figure")
-        if args.html:
-            from ..plotting import check_html_path
-
-            flag = "--html"
-            check_html_path(args.html)
-        if args.save:
-            from ..sweep._save import check_save_path
-
-            flag = "--save"
-            check_save_path(args.save)
-    except OutputPathError as exc:
-        raise exc.for_option(flag) from None
+    _common.check_outputs(args)  # every output name before any work
     sc = _common.load_targeted(args.problem)
     disp = sc.extensions.get("dispersion")
     extra = {} if disp is None else {"seed": disp.seed, "samples": disp.samples}
