@@ -7,7 +7,7 @@ import contextlib
 import json
 import sys
 
-__all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named"]
+__all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named", "whole_option"]
 
 
 def _figure(args):
@@ -80,6 +80,37 @@ def load_targeted(path):
             field="constraint",
         )
     return sc
+
+
+def whole_option(minimum: int, maximum: int | None = None, what: str = "a whole number"):
+    """An argparse ``type`` for a whole number from ``minimum`` (to ``maximum``), named ``what`` in the error.
+
+    Parameters
+    ----------
+    minimum : int
+    maximum : int, optional
+    what : str
+        The option's value in the message, e.g. ``"a whole number of epochs"``.
+
+    Returns
+    -------
+    parse : callable
+        ``str`` → ``int``, raising :class:`argparse.ArgumentTypeError`.
+    """
+    import argparse
+
+    bounds = f"≥ {minimum}" if maximum is None else f"from {minimum} to {maximum}"
+
+    def parse(text: str) -> int:
+        try:
+            n = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what} {bounds}, got {text!r}") from None
+        if n < minimum or (maximum is not None and n > maximum):
+            raise argparse.ArgumentTypeError(f"expected {what} {bounds}, got {n}")
+        return n
+
+    return parse
 
 
 def print_json(doc) -> None:

@@ -6,7 +6,7 @@ import argparse
 import math
 import sys
 
-from ._common import check_outputs, load_targeted, print_json
+from ._common import check_outputs, load_targeted, print_json, whole_option
 
 __all__ = ["configure", "run", "print_lincov", "HELP"]
 
@@ -37,21 +37,11 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("problem", metavar="PROBLEM.toml", help="scenario file with a [dispersion] table")
     p.add_argument("--guidance", choices=("closed-loop", "open-loop"),
                    help="override [dispersion] guidance (default there: closed-loop)")
-    p.add_argument("--grid", type=_grid, metavar="N",
+    p.add_argument("--grid", type=whole_option(2, 10_000, "a whole number of epochs"), metavar="N",
                    help="with --json: the true-state covariance at N epochs from t0 to the last burn")
     p.add_argument("--json", action="store_true", help="print the analysis as JSON")
     p.add_argument("--plot", metavar="FILE", help="write the dispersion figure (.png, .svg or .pdf)")
     p.add_argument("--quiet", "-q", action="store_true", help="print nothing on success (--json still prints the JSON)")
-
-
-def _grid(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number of epochs from 2 to 10000, got {text!r}") from None
-    if not 2 <= n <= 10_000:
-        raise argparse.ArgumentTypeError(f"expected a whole number of epochs from 2 to 10000, got {n}")
-    return n
 
 
 def _f(v, w=10, d=4) -> str:

@@ -7,6 +7,7 @@ dask and matplotlib load only when the options ask for them.
 from __future__ import annotations
 
 from .._methods import METHODS
+from ._common import whole_option
 
 import json
 import math
@@ -60,12 +61,13 @@ def configure(parser) -> None:
     parser.add_argument("--chunk-size", type=int, metavar="N", help="samples per chunk (memory/granularity only)")
     parser.add_argument("--save", metavar="FILE", help="write every sample to FILE.npz or FILE.parquet")
     parser.add_argument("--plot", metavar="FILE", help="save histograms of the total and per-burn Δv (png, pdf, svg)")
-    parser.add_argument("--failures", type=_non_negative, default=10, metavar="N",
+    parser.add_argument("--failures", type=whole_option(0), default=10, metavar="N",
                         help="failed samples to list (default 10, 0 for none)")
-    parser.add_argument("--time-limit", type=_positive, default=DEFAULT_TIME_LIMIT, metavar="SECONDS",
+    # --time-limit and --max-failure-rate are checked by sweep() before any work (the error names the option).
+    parser.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT, metavar="SECONDS",
                         help=f"time budget (default {DEFAULT_TIME_LIMIT:g}): refused up front if it cannot be met,"
                              " an error if reached")
-    parser.add_argument("--max-failure-rate", type=_fraction, default=DEFAULT_MAX_FAILURE_RATE, metavar="R",
+    parser.add_argument("--max-failure-rate", type=float, default=DEFAULT_MAX_FAILURE_RATE, metavar="R",
                         help=f"largest fraction of failed samples accepted, 0…1 (default {DEFAULT_MAX_FAILURE_RATE:g});"
                              " beyond it an error")
     parser.add_argument("--guidance", choices=("closed-loop", "open-loop"),
@@ -133,42 +135,6 @@ def _count(text: str) -> int:
     if d.adjusted() > 100:  # far beyond MAX_SAMPLES: no need to build the integer
         raise argparse.ArgumentTypeError(f"{text} samples is more than a sweep can count exactly (2⁵³)")
     return int(d)
-
-
-def _non_negative(text: str) -> int:
-    import argparse
-
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number ≥ 0, got {n}")
-    return n
-
-
-def _positive(text: str) -> float:
-    import argparse
-
-    try:
-        x = float(text)
-    except ValueError:
-        x = float("nan")
-    if not (x > 0 and math.isfinite(x)):
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return x
-
-
-def _fraction(text: str) -> float:
-    import argparse
-
-    try:
-        x = float(text)
-    except ValueError:
-        x = float("nan")
-    if not 0.0 <= x <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a fraction between 0 and 1 (e.g. 0.05 for 5 %), got {text!r}")
-    return x
 
 
 def _f(v: float) -> str:
