@@ -165,3 +165,53 @@ def test_properties_and_methods_follow_one_rule():
     for cls, names in meths.items():
         for n in names:
             assert inspect.isfunction(inspect.getattr_static(cls, n)), f"{cls.__name__}.{n} should be a method"
+
+
+def test_results_hash_and_compare_by_identity(plan):
+    import copy
+
+    for obj in (plan, plan.burns[0], plan.system, plan.trajectory(n=10), plan.scenario):
+        twin = copy.copy(obj)  # the same arrays: the dataclass default would compare them as tuples
+        assert {obj: 1}[obj] == 1 and obj == obj and hash(obj) == hash(obj), type(obj).__name__
+        assert obj != twin and obj != copy.deepcopy(obj), type(obj).__name__
+
+
+def _dataclasses():
+    import dataclasses
+    import importlib
+    import pkgutil
+
+    seen = {}
+    for m in pkgutil.walk_packages(rpoplan.__path__, "rpoplan."):
+        if m.name.endswith("__main__"):
+            continue
+        for v in vars(importlib.import_module(m.name)).values():
+            if isinstance(v, type) and dataclasses.is_dataclass(v) and v.__module__ == m.name:
+                seen[f"{v.__module__}.{v.__qualname__}"] = v
+    return seen
+
+
+def test_every_dataclass_holding_arrays_hashes_and_compares_without_raising():
+    """A dataclass's generated ``==`` compares its fields as a tuple, which raises on arrays, and a frozen one's
+    hash fails on them: the classes holding arrays compare by identity (``eq=False``), or define ``==`` and a hash
+    by value themselves (a Constraint's row by its bytes)."""
+    import copy
+    import dataclasses
+
+    identity = 0
+    for name, cls in _dataclasses().items():
+        params = cls.__dataclass_params__
+        if params.eq:
+            arrays = [f.name for f in dataclasses.fields(cls) if "ndarray" in str(f.type)]
+            generated = cls.__eq__.__code__.co_filename == "<string>"
+            assert not (params.frozen and arrays and generated), (name, arrays)
+            continue
+        if cls.__eq__ is not object.__eq__:
+            continue  # its own equality, e.g. PlanInfo's, a mapping's
+        identity += 1
+        x = cls.__new__(cls)
+        for f in dataclasses.fields(cls):
+            object.__setattr__(x, f.name, np.arange(3.0))
+        twin = copy.deepcopy(x)
+        assert {x: 1}[x] == 1 and x == x and not (x == twin) and x != twin, name
+    assert identity >= 40

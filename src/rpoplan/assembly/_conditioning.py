@@ -187,7 +187,7 @@ def _kappa(s: np.ndarray, n: int) -> float:
     return math.inf if smin == 0.0 else max(float(s[0]), 1.0) / smin
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Controllability:
     """Physical-scale diagnosis of B (see the module docstring).
 

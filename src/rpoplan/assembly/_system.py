@@ -15,7 +15,7 @@ from ..scenario import AXES, Scenario
 __all__ = ["LinearSystem", "assemble", "burn_influence", "influence"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinearSystem:
     """The linear system ``s_c = A · s0 + B · dv`` of a scenario (Dannemiller eq. 7).
 

@@ -20,7 +20,7 @@ from ._quiet import quiet_stdout
 __all__ = ["QPSolution", "solve_qp", "DENSE_MAX_VARIABLES", "normalise_status"]
 
 
-@dataclass
+@dataclass(eq=False)
 class QPSolution:
     """What one back-end returned.
 

@@ -100,7 +100,7 @@ def lawden_basis(system: LinearSystem, window: tuple[float, float], samples: int
     return t, np.ascontiguousarray(primer_basis(system, t).transpose(0, 2, 1)), np.searchsorted(t, bt)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PrimerHistory:
     """Primer vector samples and the Lawden check.
 

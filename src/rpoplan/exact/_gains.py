@@ -23,7 +23,7 @@ _ROWS_PER_THREAD = 100_000
 
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ExactGains:
     """Precomputed gains: ``dv = G · s0 + d`` for any initial state.
 

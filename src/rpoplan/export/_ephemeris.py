@@ -36,7 +36,7 @@ SOURCES = ("truth", "model")
 MAX_EPHEMERIS_LINES = 100_000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Arc:
     """One coast arc of the chaser: times (s from the epoch), GCRF states (km, km/s), LVLH states (length unit)."""
 
@@ -45,7 +45,7 @@ class Arc:
     lvlh: np.ndarray
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Ephemerides:
     """The chaser's arcs, the target over the whole span, and the impulses.
 

@@ -249,7 +249,7 @@ def _rpop_ref(problem: GlideslopeProblem) -> RpopReference:
     return rpop_reference(problem.theta, problem.omega, problem.r0, problem.rf, problem.rdotf, offset_z=problem.offset[1])
 
 
-@dataclass
+@dataclass(eq=False)
 class LawComparison:
     """Both laws on one problem.
 

@@ -123,7 +123,7 @@ def _solve4(M: list, rhs: list) -> list:
     return [x0, x1, x2, x3]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Modes:
     """Modal data of Ã for one approach angle (nondimensional, independent of ω).
 
@@ -252,7 +252,7 @@ class Modes:
         return ModalArc(self, float(span), np.array(cf), split)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ModalArc:
     """One solved arc in modal form (nondimensional); :meth:`state` evaluates x̃(τ)."""
 

@@ -51,7 +51,7 @@ def _check_span(omega: float, dt, field: str) -> float:
     return float(dt)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class OptimalLaw:
     """The optimal glideslope law, callable every guidance step.
 
@@ -173,7 +173,7 @@ class OptimalLaw:
         return 2 * w * np.asarray(rdot) - 3 * w * w * self._sc * (np.asarray(r) - self.c3)
 
 
-@dataclass
+@dataclass(eq=False)
 class OptimalSolution:
     """Open-loop optimal glideslope trajectory from (r₀, ṙ₀) to (r_f, ṙ_f) in ``duration``.
 

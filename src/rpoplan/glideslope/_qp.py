@@ -114,7 +114,7 @@ def _step_cost(m: float, q: np.ndarray, h: float) -> np.ndarray:
     return M
 
 
-@dataclass
+@dataclass(eq=False)
 class QPResult:
     """Solution of the discretised glideslope QP (SI units).
 

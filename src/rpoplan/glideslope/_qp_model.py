@@ -66,7 +66,7 @@ _IN = np.array([0, 2, 3, 5])  # x, z, ẋ, ż of the LVLH state
 _CHUNK = 4096  # steps per block of transition matrices (≈ 15 MB)
 
 
-@dataclass
+@dataclass(eq=False)
 class ModelQPResult:
     """The discretised glideslope QP on an eccentric target (SI units; see the module docstring).
 

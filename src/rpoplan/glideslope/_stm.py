@@ -159,7 +159,7 @@ def ch_coefficients(a: float, b: float, x) -> np.ndarray:
     return al.reshape(x.shape + (4,))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CayleyHamilton:
     """Precomputed data for Φ(Δt) = e^{AΔt} by Cayley–Hamilton (eqs. 52–56).
 

@@ -56,7 +56,7 @@ from ..scenario._error_models import GatesSpec, check_guidance
 __all__ = ["GuidedPlan", "Stage", "guided_plan"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Stage:
     """The re-targeting at one burn (module docstring).
 
@@ -97,7 +97,7 @@ class Stage:
                 "least_squares": self.least_squares}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GuidedPlan:
     """The nominal plan, the transition matrices between its burns and the stage gains.
 

@@ -95,7 +95,7 @@ def _phases(x: np.ndarray, u: np.ndarray, delta: float) -> np.ndarray:
     return out[:, :K]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Sum:
     """A planned CDF sum: step Δ, terms K, smoothing τ and its bracket shift c."""
 
@@ -114,7 +114,7 @@ class _Sum:
         return _SMOOTH_ALPHA if self.tau > 0 else 0.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class NormDistribution:
     """The distribution of ``‖x‖``, x ~ N(μ, P) (module docstring).
 

@@ -58,7 +58,7 @@ class BudgetRow:
     margin: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinCovResult:
     """Linear covariance analysis of a guided plan (:func:`rpoplan.lincov.linear_covariance`).
 

@@ -63,7 +63,7 @@ def _frozen(cls, **fields):
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BurnResult:
     """One burn of a plan: Δv in the scenario's length unit per second."""
 
@@ -95,7 +95,7 @@ class ConstraintResult:
                 f" residual={self.residual:.2e} {self.unit})")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Trajectory:
     """CW states on a time grid: ``states[k]`` is ``s(times[k])`` (post-burn at burn times)."""
 
@@ -108,7 +108,7 @@ class Trajectory:
         return f"Trajectory({len(t)} samples, {span})"
 
 
-@dataclass(frozen=True, repr=False)
+@dataclass(frozen=True, eq=False, repr=False)
 class Plan:
     """A burn plan and its check against every constraint.
 

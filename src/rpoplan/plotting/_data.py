@@ -27,7 +27,7 @@ def shown_burns(plan):
     return listed_burns(plan)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PlanCurves:
     """A plan sampled for drawing (scenario units): the trajectory, the burns that are drawn, the constraint epochs."""
 
@@ -88,7 +88,7 @@ def terminal_window(curves: PlanCurves) -> tuple[tuple[float, float], tuple[floa
     return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad), half
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TruthErrors:
     """Truth-model trajectory minus the CW design on one time grid (scenario units).
 

@@ -55,7 +55,7 @@ def ellipse_points(mean, cov2, k: float = 3.0, n: int = 181) -> np.ndarray:
     return np.asarray(mean, float)[None, :] + k * np.stack([np.cos(a), np.sin(a)], axis=1) @ L.T
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EventEllipse:
     """The 3σ position ellipse at one event of a LinCov result.
 

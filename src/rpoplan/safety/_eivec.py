@@ -46,7 +46,7 @@ __all__ = ["EIVectors", "ei_vectors", "ei_separation", "MAX_ECCENTRICITY"]
 MAX_ECCENTRICITY = 0.01
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EIVectors:
     """The relative e/i vectors of one coast arc (module docstring).
 

@@ -76,7 +76,7 @@ def _units(length_unit: str | None) -> str:
     return f"{u} and {u}/s"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Dispersion:
     """A Gaussian dispersion of the initial state, ``s0 ~ N(s̄0, C)``.
 

@@ -100,7 +100,7 @@ def _nonneg(v: Any, field: str, unit: str) -> float:
     return x
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class NavigationSpec:
     """The navigation error at one burn: a fixed covariance or a range-scaled one (module docstring).
 

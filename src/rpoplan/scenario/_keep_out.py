@@ -42,7 +42,7 @@ _ORTHO_TOL = 1e-9
 MAX_HORIZON_REVS = 20.0
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class KeepOutZone:
     """An ellipsoidal keep-out zone fixed in LVLH (module docstring).
 

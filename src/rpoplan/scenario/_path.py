@@ -33,7 +33,7 @@ _PATH_KINDS = ("cone", "keep_out", "box")
 MAX_PATH_SAMPLES = 10_000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class PathConstraint:
     """A convex constraint on the chaser's position at one time or on an interval.
 

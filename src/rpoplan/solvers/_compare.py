@@ -111,7 +111,7 @@ def _finite(v) -> float | None:
     return float(v) if v is not None and math.isfinite(float(v)) else None
 
 
-@dataclass
+@dataclass(eq=False)
 class ComparisonRow:
     """One back-end against the reference.
 
@@ -206,7 +206,7 @@ def _row(result: BackendResult, ref: Reference, formulation: Formulation) -> Com
     )
 
 
-@dataclass
+@dataclass(eq=False)
 class Comparison:
     """Every applicable back-end on one formulation, against its reference.
 

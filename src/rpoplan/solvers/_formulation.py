@@ -69,7 +69,7 @@ REFERENCE_OPTIONS = {
 }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Reference:
     """The solution every back-end is compared with.
 
@@ -103,7 +103,7 @@ class Reference:
     extras: dict | None = None
 
 
-@dataclass
+@dataclass(eq=False)
 class CvxpyProblem:
     """A cvxpy problem with the accessors the cvxpy back-end family needs.
 
@@ -124,7 +124,7 @@ class CvxpyProblem:
     dual_from: Callable[[np.ndarray], np.ndarray] = lambda nu: nu
 
 
-@dataclass
+@dataclass(eq=False)
 class QPData:
     """``min ½ zᵀPz + qᵀz  s.t.  A z = b, lb ≤ z ≤ ub`` for qpsolvers (sparse csc).
 

@@ -19,7 +19,7 @@ STATUSES = ("optimal", "optimal_inaccurate", "infeasible", "unbounded", "user_li
 SOLVED = ("optimal", "optimal_inaccurate")
 
 
-@dataclass
+@dataclass(eq=False)
 class BackendResult:
     """What one back-end returned for one :class:`~rpoplan.solvers.Formulation`.
 

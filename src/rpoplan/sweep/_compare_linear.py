@@ -79,7 +79,7 @@ class ComparisonRow:
     agree: bool
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class LinearComparison:
     """LinCov and Monte Carlo side by side (:func:`compare_linear`).
 

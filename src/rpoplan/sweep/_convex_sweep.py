@@ -38,7 +38,7 @@ from ._exact_sweep import MAX_FAILURES, ChunkResult, magnitudes
 __all__ = ["ConvexSpec", "adopt_model", "direct_ok", "forget_models", "model_for", "run_convex_chunk"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ConvexSpec:
     """Everything a convex chunk needs.
 

@@ -35,7 +35,7 @@ MAX_FAILURES = 1000
 _SUB = 2048
 
 
-@dataclass
+@dataclass(eq=False)
 class ChunkResult:
     """What one chunk of samples ``lo … hi−1`` gives back to the driver.
 
@@ -103,7 +103,7 @@ def magnitudes(compsT: np.ndarray, col_burn: np.ndarray, n_burns: int, out=None,
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ExactSpec:
     """Everything an exact chunk needs (plain arrays: cheap to send to a process or Dask worker).
 

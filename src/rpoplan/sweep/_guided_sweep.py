@@ -50,7 +50,7 @@ __all__ = ["GuidedSpec", "guided_block", "guided_spec", "run_guided_chunk"]
 _SUB = 2048
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GuidedSpec:
     """Everything a guided chunk needs (plain arrays: cheap to send to a process or Dask worker).
 

@@ -83,7 +83,7 @@ class DvStats:
         return json_safe(dict(self.__dict__))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ApproachStats:
     """The closest approach to the target over a sweep's samples (``sweep(..., closest_approach=True)``).
 
@@ -190,7 +190,7 @@ class Failure:
     status: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SweepResult:
     """Monte Carlo Δv budget of a burn plan over dispersed initial states.
 

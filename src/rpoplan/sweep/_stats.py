@@ -67,7 +67,7 @@ NBINS = 1 << 16
 EXACT_PERCENTILE_LIMIT = 10_000_000
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Moments:
     """Count, mean, M2 = Σ (x − mean)², min and max per column (arrays of shape (ncol,))."""
 
@@ -120,7 +120,7 @@ def merge_moments(a: Moments, b: Moments) -> Moments:
     return Moments(n, mean, m2, np.minimum(a.min, b.min), np.maximum(a.max, b.max))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CoMoments:
     """Count, mean vector and co-moment matrix ``M2 = Σ (x − mean)(x − mean)ᵀ`` of vector outputs.
 

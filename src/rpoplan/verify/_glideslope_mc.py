@@ -66,7 +66,7 @@ MAX_FLIGHT_STEPS = 2_000_000_000
 LEVELS = (50.0, 95.0, 99.0, 99.7)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class GlideslopeMonteCarlo:
     """Closed-loop glideslope flights under dispersions (SI units).
 

@@ -89,7 +89,7 @@ class PDGains:
                 raise ScenarioError(f"gain {k} must be a finite number ≥ 0, got {v!r}", field=f"gains.{k}")
 
 
-@dataclass
+@dataclass(eq=False)
 class SimulationResult:
     """A closed-loop glideslope simulation (SI units).
 

@@ -49,7 +49,7 @@ JACOBIANS = ("cw", "fd")
 DEFAULT_TOL_M = 1e-3
 
 
-@dataclass
+@dataclass(eq=False)
 class IterationResult:
     """Outcome of :func:`iterate`.
 

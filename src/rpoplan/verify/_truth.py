@@ -95,7 +95,7 @@ class _ChaserHitBody(Exception):
         self.t = t
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class TruthTrajectory:
     """States of a truth-model propagation (SI).
 

@@ -77,7 +77,7 @@ class Miss:
     unit: str
 
 
-@dataclass
+@dataclass(eq=False)
 class VerificationResult:
     """A plan propagated in the truth model.
 
