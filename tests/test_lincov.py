@@ -303,6 +303,18 @@ def test_a_memoised_nominal_plan_reissues_its_warnings_and_keeps_results(monkeyp
         linear_covariance(sc, guidance="open-loop")
 
 
+def test_the_nominal_plan_is_memoised_on_the_scenario_object_itself():
+    # The key holds the scenario (no id to be reused after a collection); an equal scenario read again is
+    # another object and is analysed anew.
+    from rpoplan.assembly import MAX_CONDITION
+    from rpoplan.lincov import _plan
+
+    sc = rpoplan.load_scenario(LINCOV)
+    first = _plan._nominal(sc, MAX_CONDITION)
+    assert _plan._nominal(sc, MAX_CONDITION) is first and (sc, MAX_CONDITION) in _plan._MEMO
+    assert _plan._nominal(rpoplan.load_scenario(LINCOV), MAX_CONDITION) is not first
+
+
 def test_state_covariance_on_a_grid_is_the_transition_of_the_event_covariances():
     res = linear_covariance(rpoplan.load_scenario(LINCOV))
     sc = rpoplan.load_scenario(LINCOV)

@@ -187,6 +187,11 @@ def _kappa(s: np.ndarray, n: int) -> float:
     return math.inf if smin == 0.0 else max(float(s[0]), 1.0) / smin
 
 
+def _cut(s: np.ndarray, limit: float) -> float:
+    """max(σ_max, 1)/limit: the singular values of B̃ (descending) at or below it would make κ exceed ``limit``."""
+    return max(float(s[0]) if s.size else 0.0, 1.0) / limit
+
+
 @dataclass(frozen=True, eq=False)
 class Controllability:
     """Physical-scale diagnosis of B (see the module docstring).
@@ -325,12 +330,11 @@ def _controllability(system, max_condition: float) -> Controllability:
                             max_condition=max_condition)
     U, s, _ = np.linalg.svd(Bt, full_matrices=False)
     cond = _kappa(s, n)
-    smax = max(float(s[0]), 1.0)
     if m < n:  # more constraints than components: rank at most m
         s = np.concatenate([s, np.zeros(n - m)])
         U = np.linalg.svd(Bt, full_matrices=True)[0]
-    weak = _groups(U, s, smax / WARN_CONDITION, labels) if cond > WARN_CONDITION else []
-    singular = _groups(U, s, smax / max_condition, labels) if cond > max_condition else []
+    weak = _groups(U, s, _cut(s, WARN_CONDITION), labels) if cond > WARN_CONDITION else []
+    singular = _groups(U, s, _cut(s, max_condition), labels) if cond > max_condition else []
     idle: list[str] = []
     if n == m:
         cn = np.linalg.norm(Bt, axis=0)

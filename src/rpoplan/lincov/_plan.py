@@ -49,7 +49,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..assembly import (MAX_CONDITION, WARN_CONDITION, IllConditionedWarning, burn_influence, controllability,
-                        rate_power)
+                        nondimensional_B, rate_power)
+from ..assembly._conditioning import _cut, _kappa
 from ..exact import precompute_gains, solve_exact
 from ..scenario._error_models import GatesSpec, check_guidance
 
@@ -193,16 +194,15 @@ def _stage(system, k: int, A0: np.ndarray, phi_back: np.ndarray, max_condition: 
         return Stage(burn_name, k, labels, labels, int(cols.size), 0, 1.0, False, np.zeros((int(own.sum()), 6)))
     kpow = np.array([rate_power(cons[i].key) for i in rows], dtype=float)
     weight = w ** (-kpow)  # rows in units of L (docstring); columns share one unit
-    Bk = system.B[np.ix_(rows, cols)]
     Ak = A0[rows] @ phi_back
-    Bt = (weight * w)[:, None] * Bk  # B̃ = diag(ω^{1−k}) B_k
+    Bt = nondimensional_B(system, rate=w)[np.ix_(rows, cols)]  # B̃ = diag(ω^{1−k}) B_k
     U, s, Vt = np.linalg.svd(Bt, full_matrices=False)
-    cut = max(float(s[0]) if s.size else 0.0, 1.0) / max_condition
+    cut = _cut(s, max_condition)
     keep = s > cut
     r = int(keep.sum())
     reach = np.linalg.norm(Bt, axis=1) > cut
     unreachable = tuple(lab for lab, ok in zip(labels, reach) if not ok)
-    kappa = max(float(s[0]), 1.0) / float(s[keep][-1]) if r else 1.0
+    kappa = _kappa(s, r) if r else 1.0  # over the kept singular values, s[:r]
     if kappa > WARN_CONDITION:
         warnings.warn(
             f"the re-targeting at {burn_name} is ill-conditioned (physical condition number {kappa:.3g} > "
@@ -215,8 +215,8 @@ def _stage(system, k: int, A0: np.ndarray, phi_back: np.ndarray, max_condition: 
                  np.ascontiguousarray(gain_all[own]))
 
 
-# The nominal plans of the last scenarios analysed, by identity (scenarios are immutable; the entry holds
-# the scenario, so its id cannot be reused while it is kept): a trade study over error models or guidance
+# The nominal plans of the last scenarios analysed, keyed on the scenario itself (immutable, it hashes and
+# compares by identity, and the key holds it while it is kept): a trade study over error models or guidance
 # modes checks and targets each scenario once.  The first analysis's warnings are kept and re-issued.
 _MEMO: collections.OrderedDict = collections.OrderedDict()
 _MEMO_SIZE = 8
@@ -225,10 +225,10 @@ _MEMO_LOCK = threading.Lock()
 
 def _nominal(scenario, max_condition: float) -> dict:
     """Everything of the guided plan that depends on the scenario alone (memoised; module docstring)."""
-    key = (id(scenario), max_condition)
+    key = (scenario, max_condition)
     with _MEMO_LOCK:
         hit = _MEMO.get(key)
-        if hit is not None and hit["scenario"] is scenario:
+        if hit is not None:
             _MEMO.move_to_end(key)
             return hit
     with warnings.catch_warnings(record=True) as caught:
