@@ -33,9 +33,9 @@ from ..scenario._dispersion import BLOCK, MAX_SAMPLES, Dispersion, parse_dispers
 # name → module, imported on first access (PEP 562).
 _LAZY = {
     "ALPHA": "._compare_linear",
-    "ComparisonRow": "._compare_linear",
     "CrossCheckWarning": "._compare_linear",
     "LinearComparison": "._compare_linear",
+    "LinearComparisonRow": "._compare_linear",
     "compare_linear": "._compare_linear",
     "DEFAULT_MAX_FAILURE_RATE": "._budget",
     "DEFAULT_TIME_LIMIT": "._budget",
@@ -69,9 +69,9 @@ __all__ = [
     "ALPHA",
     "ApproachStats",
     "BLOCK",
-    "ComparisonRow",
     "CrossCheckWarning",
     "LinearComparison",
+    "LinearComparisonRow",
     "compare_linear",
     "DEFAULT_MAX_FAILURE_RATE",
     "DEFAULT_TIME_LIMIT",

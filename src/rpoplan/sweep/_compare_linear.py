@@ -36,7 +36,7 @@ import numpy as np
 
 from ._result import json_safe
 
-__all__ = ["ALPHA", "ComparisonRow", "CrossCheckWarning", "LinearComparison", "compare_linear", "compare_results"]
+__all__ = ["ALPHA", "CrossCheckWarning", "LinearComparison", "LinearComparisonRow", "compare_linear", "compare_results"]
 
 #: Family-wise false-alarm rate of the comparison.
 ALPHA = 1e-3
@@ -47,7 +47,7 @@ class CrossCheckWarning(UserWarning):
 
 
 @dataclass(frozen=True)
-class ComparisonRow:
+class LinearComparisonRow:
     """One figure: LinCov's value against the Monte Carlo estimate and its interval.
 
     Attributes
@@ -85,7 +85,7 @@ class LinearComparison:
 
     Attributes
     ----------
-    rows : tuple of ComparisonRow
+    rows : tuple of LinearComparisonRow
     agree : bool
         Every figure within its interval.
     alpha : float
@@ -98,7 +98,7 @@ class LinearComparison:
     sweep : SweepResult
     """
 
-    rows: tuple[ComparisonRow, ...]
+    rows: tuple[LinearComparisonRow, ...]
     agree: bool
     alpha: float
     z: float
@@ -107,7 +107,7 @@ class LinearComparison:
     sweep: Any = field(repr=False)
 
     @property
-    def disagreements(self) -> list[ComparisonRow]:
+    def disagreements(self) -> list[LinearComparisonRow]:
         return [r for r in self.rows if not r.agree]
 
     def to_dict(self) -> dict[str, Any]:
@@ -221,7 +221,7 @@ def compare_results(lc, res, alpha: float = ALPHA) -> LinearComparison:
     p_dim = len(labels)
     n_figs = p_dim + p_dim * (p_dim + 1) // 2 + K * (2 + len(levels)) + len(levels)
     z = NormalDist().inv_cdf(1 - alpha / (2 * n_figs))
-    rows: list[ComparisonRow] = []
+    rows: list[LinearComparisonRow] = []
     scale = np.sqrt(np.maximum(np.diag(S), 0.0))
     floor = 1e-9 * max(float(scale.max()), 1e-300)  # rounding of exactly-zero figures (an axis never commanded)
 
@@ -232,8 +232,8 @@ def compare_results(lc, res, alpha: float = ALPHA) -> LinearComparison:
             ok = abs(mc - lin) <= half
         else:
             ok = (lin + lin_err >= lo) and (lin - lin_err <= hi)
-        rows.append(ComparisonRow(group, label, float(lin), float(lin_err), float(mc), float(lo), float(hi),
-                                  float(sig), bool(ok)))
+        rows.append(LinearComparisonRow(group, label, float(lin), float(lin_err), float(mc), float(lo),
+                                        float(hi), float(sig), bool(ok)))
 
     for i, lab in enumerate(labels):
         add("mean", f"mean {lab}", mu[i], 0.0, mom.mean[i], math.sqrt(max(S[i, i], 0.0) / n))
