@@ -33,10 +33,6 @@ def zone_surface(zone, k: int = 16) -> np.ndarray:
 
 def abort_drifts(plan):
     """(burn, kind, times, states) of every abort drift of ``[safety]`` (empty without it), sampled for drawing."""
-    return _drifts(plan)
-
-
-def _drifts(plan):
     from ..safety import abort_cases, drift_states
 
     spec = plan.scenario.extensions.get("safety")
@@ -59,7 +55,7 @@ def draw_safety_plane(axes, plan) -> None:
     plan : rpoplan.Plan
     """
     zones = plan.scenario.extensions.get("keep_out", ())
-    drifts = _drifts(plan)
+    drifts = abort_drifts(plan)
     ca = plan.closest_approach
     r_ca = plan.trajectory(times=[ca.time]).states[0]
     safety = plan.info.get("safety")
