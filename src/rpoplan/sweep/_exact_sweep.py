@@ -29,8 +29,8 @@ __all__ = ["MAX_FAILURES", "ChunkResult", "ExactSpec", "magnitudes", "run_exact_
 MAX_FAILURES = 1000
 
 # Columns per matrix product.  OpenBLAS does not thread a (m×6)·(6×2048)
-# product; the whole block's (m×6)·(6×16384) it may, and on this 2-core shared
-# machine that took 0.05–18 ms (median 14 ms inside a sweep) instead of 0.09 ms.
+# product; the whole block's (m×6)·(6×16384) it may, and its threads, contending
+# with the sweep's own workers for the cores, make the product far slower.
 # The split is fixed within a block, so it never changes a sample's result.
 _SUB = 2048
 
@@ -212,8 +212,8 @@ class _Workspace:
 
     Dask's worker processes set ``MALLOC_TRIM_THRESHOLD_``, which freezes
     glibc's mmap threshold at 128 kB: every fresh block-sized temporary is
-    then a new mapping and its page faults (measured 3.4× slower per sample
-    there).  Reused buffers avoid that everywhere.
+    then a new mapping and its page faults, several times slower per sample.
+    Reused buffers avoid that everywhere.
     """
 
     def __init__(self, m: int, ncol: int):
