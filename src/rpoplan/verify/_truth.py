@@ -54,14 +54,14 @@ __all__ = ["ARCS_PER_REVOLUTION", "MAX_TRUTH_REVOLUTIONS", "PERTURBED_COST", "Tr
            "propagation_cost", "perturbations_of"]
 
 #: Most work a verification does in two-body dynamics, one propagation or all of an iteration's
-#: together, in revolutions of integration (:func:`propagation_cost`).  A revolution takes
-#: 5–6 ms here, so the limit is about half a minute; beyond it (e.g. a burn 1e9 s after the
-#: start: 1.9e5 revolutions) the command would run for hours.
+#: together, in revolutions of integration (:func:`propagation_cost`): a bound on the time a
+#: verification takes, which is refused beyond it (e.g. a burn 1e9 s after the start, 1.9e5
+#: revolutions, would run for hours).
 MAX_TRUTH_REVOLUTIONS = 5000
 
-#: Integration arcs (one per burn, plus the last) that cost as much as a revolution: each
-#: solve_ivp start costs ~0.7 ms.  Measured: 24 ms for the 5-burn example over 3.75
-#: revolutions, 107 ms for its 123-burn grid plan (5.3 and 5.6 ms per revolution of cost).
+#: Integration arcs (one per burn, plus the last) that cost as much as a revolution: starting
+#: an arc (solve_ivp's set-up and first steps) costs about an eighth of a revolution's
+#: integration, so a plan of many burns costs more than its span alone.
 ARCS_PER_REVOLUTION = 8
 
 
@@ -273,17 +273,75 @@ class TruthModel:
         surface.direction = -1
         return rhs, surface
 
-    def _coast(self, rhs, surface, t_a, t_b, y, dense=False):
+    def _coast(self, rhs, surface, t_a, t_b, y, dense=False, what="two-body"):
+        """One coast arc of ``y`` (position and velocity triples: the chaser's, or the target's and the
+        chaser's); :class:`_ChaserHitBody` when the surface event ends it."""
         atol = np.array([self.atol_position] * 3 + [self.atol_velocity] * 3)
         sol = solve_ivp(
-            rhs, (t_a, t_b), y, method=self.method, rtol=self.rtol, atol=atol,
+            rhs, (t_a, t_b), y, method=self.method, rtol=self.rtol, atol=np.tile(atol, len(y) // 6),
             dense_output=dense, events=surface,
         )
         if sol.status == 1:
             raise _ChaserHitBody(float(sol.t_events[0][0]))
         if sol.status != 0:
-            raise ConvergenceError(f"two-body integration from t = {t_a} s to {t_b} s failed: {sol.message}")
+            raise ConvergenceError(f"{what} integration from t = {t_a} s to {t_b} s failed: {sol.message}")
         return sol
+
+    def _arcs(self, t0, y, times, bt, dv, coast, kick):
+        """The integrated state at each of ``times`` from ``y`` at ``t0``, arc by arc through the burns.
+
+        Parameters
+        ----------
+        t0 : float
+            s.
+        y : ndarray
+            The integrated state at ``t0``.
+        times : ndarray, shape (m,)
+            Output times ≥ t0, s; a state at a burn's time is post-burn.
+        bt : ndarray, shape (K,)
+            Burn times, increasing, ≥ t0, s.
+        dv : ndarray, shape (K, 3)
+            Burn components along :func:`impulse_axes`, m/s.
+        coast : callable
+            ``coast(t_a, t_b, y, dense)``: one arc's :func:`solve_ivp` solution (dense output when asked).
+        kick : callable
+            ``kick(t, y, dv)``: adds a burn's velocity change to ``y`` in place.
+
+        Returns
+        -------
+        out : ndarray, shape (m, len(y))
+        n_rhs : int
+            Right-hand-side evaluations.
+        """
+        out = np.full((times.size, y.size), np.nan)
+        order = np.argsort(times, kind="stable")
+        ts = times[order]
+        t_cur = t0
+        n_rhs = 0
+        # Segment ends: each burn, then the last output time.
+        ends = list(bt) + [max(float(ts[-1]) if ts.size else t0, bt[-1] if bt.size else t0)]
+        for k, t_end in enumerate(ends):
+            is_burn = k < bt.size
+            # Outputs on [t_cur, t_end) (or [t_cur, t_end] on the last arc).
+            hi = np.searchsorted(ts, t_end, side="left" if is_burn else "right")
+            lo = np.searchsorted(ts, t_cur, side="left")
+            sel = np.arange(lo, hi)
+            out[order[sel[ts[sel] == t_cur]]] = y
+            inner = sel[(ts[sel] > t_cur) & (ts[sel] < t_end)]
+            at_end = sel[(ts[sel] == t_end) & (ts[sel] > t_cur)]  # last arc only
+            if t_end > t_cur:
+                sol = coast(t_cur, t_end, y, inner.size > 0)
+                n_rhs += sol.nfev
+                if inner.size:
+                    # Interior outputs from the 7th-order dense output; the arc's end is
+                    # the integrator's own last step.
+                    out[order[inner]] = sol.sol(ts[inner]).T
+                y = sol.y[:, -1].copy()
+                out[order[at_end]] = y
+            t_cur = t_end
+            if is_burn:
+                kick(t_cur, y, dv[k])
+        return out, n_rhs
 
     def propagate(self, t0: float, s0, times, burn_times=(), burn_dvs=()) -> TruthTrajectory:
         """Propagate a relative state through impulsive burns in two-body dynamics.
@@ -339,40 +397,17 @@ class TruthModel:
         if self.perturbed:
             return self._propagate_perturbed(t0, s0, times, bt, dv)
         rhs, surface = self._rhs()
+
+        def kick(t, y, v):
+            u, R, _, _, _ = _geometry(self.orbit, t)
+            E = _basis(self.orbit, t, u)
+            M = _impulse_basis(E @ y[0:3], R, self.frame)
+            y[3:6] += E.T @ (M @ v)
+
         y = _lvc_to_relative(self.orbit, t0, s0, self.frame)
-        rel_out = np.full((times.size, 6), np.nan)
-        order = np.argsort(times, kind="stable")
-        ts = times[order]
-        t_cur = t0
-        n_rhs = 0
-        # Segment ends: each burn, then the last output time.
-        ends = list(bt) + [max(float(ts[-1]) if ts.size else t0, bt[-1] if bt.size else t0)]
         try:
-            for k, t_end in enumerate(ends):
-                is_burn = k < bt.size
-                # Outputs on [t_cur, t_end) (or [t_cur, t_end] on the last arc).
-                hi = np.searchsorted(ts, t_end, side="left" if is_burn else "right")
-                lo = np.searchsorted(ts, t_cur, side="left")
-                sel = np.arange(lo, hi)
-                at_start = sel[ts[sel] == t_cur]
-                rel_out[order[at_start]] = y
-                inner = sel[(ts[sel] > t_cur) & (ts[sel] < t_end)]
-                at_end = sel[(ts[sel] == t_end) & (ts[sel] > t_cur)]  # last arc only
-                if t_end > t_cur:
-                    sol = self._coast(rhs, surface, t_cur, t_end, y, dense=inner.size > 0)
-                    n_rhs += sol.nfev
-                    if inner.size:
-                        # Interior outputs from the 7th-order dense output; the arc's end is
-                        # the integrator's own last step.
-                        rel_out[order[inner]] = sol.sol(ts[inner]).T
-                    y = sol.y[:, -1].copy()
-                    rel_out[order[at_end]] = y
-                t_cur = t_end
-                if is_burn:
-                    u, R, _, _, _ = _geometry(self.orbit, t_cur)
-                    E = _basis(self.orbit, t_cur, u)
-                    M = _impulse_basis(E @ y[0:3], R, self.frame)
-                    y[3:6] += E.T @ (M @ dv[k])
+            rel_out, n_rhs = self._arcs(t0, y, times, bt, dv,
+                                        lambda a, b, y, dense: self._coast(rhs, surface, a, b, y, dense), kick)
         except _ChaserHitBody as hit:
             raise ScenarioError(
                 f"the chaser's two-body trajectory enters the body (radius {self.orbit.body_radius / 1000:.1f} km)"
@@ -435,43 +470,21 @@ class TruthModel:
         p, w = _lvc_to_basis(s0, float(R), self.frame, float(Rd))
         rho = E.T @ p
         y = np.concatenate([X, rho, E.T @ w + np.cross(Om, rho)])
-        out = np.full((times.size, 12), np.nan)
-        order = np.argsort(times, kind="stable")
-        ts = times[order]
-        t_cur = t0
-        n_rhs = 0
-        atol = np.array([self.atol_position] * 3 + [self.atol_velocity] * 3
-                        + [self.atol_position] * 3 + [self.atol_velocity] * 3)
-        ends = list(bt) + [max(float(ts[-1]) if ts.size else t0, bt[-1] if bt.size else t0)]
-        for k, t_end in enumerate(ends):
-            is_burn = k < bt.size
-            hi = np.searchsorted(ts, t_end, side="left" if is_burn else "right")
-            lo = np.searchsorted(ts, t_cur, side="left")
-            sel = np.arange(lo, hi)
-            out[order[sel[ts[sel] == t_cur]]] = y
-            inner = sel[(ts[sel] > t_cur) & (ts[sel] < t_end)]
-            at_end = sel[(ts[sel] == t_end) & (ts[sel] > t_cur)]
-            if t_end > t_cur:
-                sol = solve_ivp(rhs, (t_cur, t_end), y, method=self.method, rtol=self.rtol, atol=atol,
-                                dense_output=inner.size > 0, events=surface)
-                if sol.status == 1:
-                    raise ScenarioError(
-                        f"a vehicle's {self.perturbations.label()} trajectory enters the body (radius"
-                        f" {self.orbit.body_radius / 1000:.1f} km) at t = {float(sol.t_events[0][0]):.1f} s; check"
-                        " the initial state, the burns and their unit (or the target's drag)", field="burns")
-                if sol.status != 0:
-                    raise ConvergenceError(f"perturbed integration from t = {t_cur} s to {t_end} s failed:"
-                                           f" {sol.message}")
-                n_rhs += sol.nfev
-                if inner.size:
-                    out[order[inner]] = sol.sol(ts[inner]).T
-                y = sol.y[:, -1].copy()
-                out[order[at_end]] = y
-            t_cur = t_end
-            if is_burn:
-                E, R, _, _ = self._target_frame(y[0:6], acc, b_t)
-                M = _impulse_basis(E @ y[6:9], float(R), self.frame)
-                y[9:12] += E.T @ (M @ dv[k])
+
+        def kick(t, y, v):
+            E, R, _, _ = self._target_frame(y[0:6], acc, b_t)
+            M = _impulse_basis(E @ y[6:9], float(R), self.frame)
+            y[9:12] += E.T @ (M @ v)
+
+        try:
+            out, n_rhs = self._arcs(t0, y, times, bt, dv,
+                                    lambda a, b, y, dense: self._coast(rhs, surface, a, b, y, dense, "perturbed"),
+                                    kick)
+        except _ChaserHitBody as hit:
+            raise ScenarioError(
+                f"a vehicle's {self.perturbations.label()} trajectory enters the body (radius"
+                f" {self.orbit.body_radius / 1000:.1f} km) at t = {hit.t:.1f} s; check"
+                " the initial state, the burns and their unit (or the target's drag)", field="burns") from None
         states = self._to_lvc(out, acc, b_t)
         return TruthTrajectory(times=times, states=states, relative=out[:, 6:12], frame=self.frame, n_rhs=n_rhs,
                                target=out[:, 0:6])
