@@ -107,17 +107,34 @@ def block_moments(v: np.ndarray, dev: np.ndarray | None = None) -> Moments:
     return Moments(n, mean, m2, v.min(axis=1), v.max(axis=1))
 
 
+def _chan(a, b, square) -> tuple:
+    """Chan et al. pairwise update of two disjoint, non-empty sets' count, mean and M2.
+
+    Parameters
+    ----------
+    a, b : Moments or CoMoments
+    square : callable
+        δ ↦ δ² per column (:class:`Moments`) or δ δᵀ (:class:`CoMoments`), δ = mean_b − mean_a.
+
+    Returns
+    -------
+    n : int
+    mean : ndarray
+    m2 : ndarray
+        ``M2a + M2b + square(δ) na nb / n``.
+    """
+    n = a.count + b.count
+    delta = b.mean - a.mean
+    return n, a.mean + delta * (b.count / n), a.m2 + b.m2 + square(delta) * (a.count * b.count / n)
+
+
 def merge_moments(a: Moments, b: Moments) -> Moments:
     """Chan et al. pairwise update of two disjoint sets' moments."""
     if a.count == 0:
         return b
     if b.count == 0:
         return a
-    n = a.count + b.count
-    delta = b.mean - a.mean
-    mean = a.mean + delta * (b.count / n)
-    m2 = a.m2 + b.m2 + delta * delta * (a.count * b.count / n)
-    return Moments(n, mean, m2, np.minimum(a.min, b.min), np.maximum(a.max, b.max))
+    return Moments(*_chan(a, b, lambda d: d * d), np.minimum(a.min, b.min), np.maximum(a.max, b.max))
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,9 +182,7 @@ def merge_comoments(a: CoMoments, b: CoMoments) -> CoMoments:
         return b
     if b.count == 0:
         return a
-    n = a.count + b.count
-    delta = b.mean - a.mean
-    return CoMoments(n, a.mean + delta * (b.count / n), a.m2 + b.m2 + np.outer(delta, delta) * (a.count * b.count / n))
+    return CoMoments(*_chan(a, b, lambda d: np.outer(d, d)))
 
 
 class PairwiseMerger:
