@@ -46,6 +46,7 @@ __all__ = [
     "PathCheck",
     "InequalityError",
     "path_epochs",
+    "path_scale",
     "check_path",
     "check_paths",
     "bisect_bound",
@@ -172,6 +173,26 @@ def _positions(plan, times):
     return plan.trajectory(times=np.asarray(times, dtype=float)).states
 
 
+def path_scale(p, largest: float, scenario) -> float:
+    """The scale a path constraint's violation is measured against (module docstring).
+
+    Parameters
+    ----------
+    p : PathConstraint
+    largest : float
+        The largest value of the constrained quantity where it is checked (:meth:`PathConstraint.quantity`),
+        length unit.
+    scenario : Scenario
+        Gives the floor, 1e-12 of its length scale (:func:`rpoplan.assembly.length_scale`).
+
+    Returns
+    -------
+    scale : float
+        ``max(largest, p.size(), 1e-12 L)``, length unit, > 0.
+    """
+    return max(float(largest), p.size(), 1e-12 * length_scale(scenario))
+
+
 def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
     """Worst violation of a path constraint on a plan and a proof (or not) that it holds (module docstring).
 
@@ -194,7 +215,7 @@ def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
     if b == a:
         r = _positions(plan, [a])[0, :3]
         g = float(p.violation(r))
-        scale = max(float(p.quantity(r)), p.size(), 1e-12 * length_scale(plan.scenario))
+        scale = path_scale(p, p.quantity(r), plan.scenario)
         return PathCheck(p.label, p.kind, (a, b), g, a, scale, g, tol, (a,) if g > tol * scale else (), 1)
     model = plan.scenario.model
     T0, T1, G0, G1, Ms, t_seen, g_seen, rmax = [], [], [], [], [], [], [], 0.0
@@ -213,7 +234,7 @@ def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
         t_seen.append(t), g_seen.append(g)
         rmax = max(rmax, float(p.quantity(S[:, :3]).max()))
     ta, tb, ga, gb, M = (np.concatenate(v) for v in (T0, T1, G0, G1, Ms))
-    scale = max(rmax, p.size(), 1e-12 * length_scale(plan.scenario))
+    scale = path_scale(p, rmax, plan.scenario)
     lim = tol * scale
     evals = sum(x.size for x in t_seen)
     worst = float(max(float(g.max()) for g in g_seen))

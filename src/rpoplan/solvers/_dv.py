@@ -12,6 +12,7 @@ import functools
 import numpy as np
 
 from ..plans import burn_limit_rows
+from ..plans._inequalities import path_scale
 
 from .._errors import ScenarioError
 from ..scenario import ACCEL_KEYS, AXES, Scenario
@@ -177,7 +178,8 @@ class DvFormulation(Formulation):
         if self._path_rows:
             r = self._pos0 + np.einsum("kij,j->ki", self._Pb, x)
             vals.append(np.array([max(0.0, float(p.violation(rk))) for (p, _), rk in zip(self._path_rows, r)]))
-            scale.append(np.linalg.norm(r, axis=1))
+            scale.append(np.array([path_scale(p, p.quantity(rk), self.system.scenario) for (p, _), rk in
+                                   zip(self._path_rows, r)]))  # the plan check's scale (rpoplan.plans.path_scale)
         return np.concatenate(vals), np.concatenate(scale)
 
     def residuals(self, x):
