@@ -192,7 +192,7 @@ def _alpha3_by_series(a: float, x):
     return abs(a * x) < SERIES_LIMIT
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CayleyHamilton:
     """Precomputed data for Φ(Δt) = e^{AΔt} by Cayley–Hamilton (eqs. 52–56).
 
