@@ -348,7 +348,7 @@ def accepts_cones(name: str) -> bool:
 #: cvxpy status (its string values, so nothing imports cvxpy) → what it means and what to do.
 STATUS_MESSAGES = {
     "optimal_inaccurate": "the back-end stopped at a solution of reduced accuracy; "
-    "try another solver (--solver CLARABEL) or tighter solver options",
+    "try another solver (solver='CLARABEL', --solver CLARABEL) or tighter solver options",
     "infeasible": "the back-end found the problem infeasible",
     "infeasible_inaccurate": "the back-end found the problem infeasible (to reduced accuracy)",
     "unbounded": "the back-end found the problem unbounded; this should not happen for a "
@@ -415,8 +415,8 @@ def resolve_cvxpy_solver(name: str | None, *, quadratic_only: bool) -> str:
     if not quadratic_only and not accepts_cones(key):
         raise SolverError(
             f"{key} solves quadratic programs only, but this problem has second-order cones "
-            "(the min-fuel objective Σ‖Δv‖₂, a max_dv or an approach cone); use --method min-energy "
-            "or min-fuel-l1 without max_dv/cone constraints, or choose CLARABEL, ECOS or SCS",
+            "(the min-fuel objective Σ‖Δv‖₂, a max_dv or an approach cone); use method 'min-energy' "
+            "(--method min-energy) or 'min-fuel-l1' without max_dv/cone constraints, or choose CLARABEL, ECOS or SCS",
             solver=key,
             status=None,
         )

@@ -4,7 +4,6 @@ notes on stderr."""
 from __future__ import annotations
 
 import contextlib
-import json
 import sys
 
 __all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named", "whole_option"]
@@ -115,6 +114,8 @@ def whole_option(minimum: int, maximum: int | None = None, what: str = "a whole 
 
 def print_json(doc) -> None:
     """Print a JSON document; a non-finite number in it is an error (it would not be valid JSON)."""
+    import json  # only for --json: a plain run does not load it
+
     from .._errors import RpoplanError
 
     try:

@@ -80,7 +80,7 @@ MAX_ROUNDS = 40
 CACHE_SIZE = 16
 
 
-@dataclass
+@dataclass(eq=False)
 class _Reduced:
     """Prebuilt Clarabel problem (P_S), loaded with the burn set S."""
 
@@ -94,7 +94,7 @@ class _Reduced:
     fallback: dict | None = None  # set when B_s,S⁺ had to come from the SVD (min_norm_operator)
 
 
-@dataclass
+@dataclass(eq=False)
 class ReducedSolution:
     """Outcome of :meth:`ActiveSet.solve`.
 

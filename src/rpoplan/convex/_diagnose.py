@@ -25,7 +25,7 @@ def run(problem: cp.Problem, name: str, opts: dict, verbose: bool) -> str:
         raise SolverError(
             f"{name} stopped without a solution and without a status (cvxpy: {' '.join(str(exc).split())});"
             " this happens when the back-end's own factorisation fails on badly scaled or nearly degenerate"
-            " data: try --solver CLARABEL, ECOS or SCS, or check the scenario's timings and magnitudes",
+            " data: try solver 'CLARABEL', 'ECOS' or 'SCS' (--solver), or check the scenario's timings and magnitudes",
             solver=name, status=cp.SOLVER_ERROR) from exc
     except (TypeError, ValueError) as exc:  # e.g. an unknown solver option
         raise SolverError(f"{name} rejected the problem or its options: {exc}", solver=name,

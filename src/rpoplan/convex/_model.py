@@ -33,7 +33,7 @@ from ._status import AccuracyWarning
 __all__ = ["ConvexModel"]
 
 
-@dataclass
+@dataclass(eq=False)
 class ConvexModel:
     """A compiled convex targeting problem that can be re-solved and extended.
 

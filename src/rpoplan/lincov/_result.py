@@ -175,7 +175,7 @@ class LinCovResult:
                     f"{name}: {100 * ng[k]:.3g} % of the executed Δv variance is the execution errors' non-Gaussian"
                     " part (the Gates errors times the commanded Δv's own dispersion): the magnitude statistics"
                     " (Gaussian) and the fixed-magnitude error's covariance (taken along the nominal direction)"
-                    " are approximate there; check with rpoplan sweep --compare-linear")
+                    " are approximate there; check with a Monte Carlo (compare_linear, rpoplan sweep --compare-linear)")
         for n in notes:
             _w.warn(n, LinCovWarning, stacklevel=3)
         sc = plan.scenario

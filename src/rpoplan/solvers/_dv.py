@@ -48,7 +48,7 @@ class DvFormulation(Formulation):
             n, m = self.system.shape
             raise ScenarioError(
                 f"method 'exact' needs a square system, but the scenario has {n} constraint(s) and {m} burn "
-                "component(s); use --method min-fuel, min-fuel-l1 or min-energy",
+                "component(s); use method 'min-fuel', 'min-fuel-l1' or 'min-energy' (--method)",
                 field="method",
             )
         prob = model.problem

@@ -83,7 +83,7 @@ def formulate(scenario, method: str | None = None, *, steps: int | None = None) 
     if "glideslope" in scenario.extensions and not scenario.burns:
         raise ScenarioError(
             f"method {method!r} needs burns and constraints, but this scenario only has a [glideslope] table; "
-            "use --method glideslope",
+            "use method 'glideslope' (--method glideslope)",
             field="method",
             source=scenario.source,
         )

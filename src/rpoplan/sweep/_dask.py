@@ -110,7 +110,7 @@ class DaskExecutor:
             raise RpoplanError(
                 f"cannot connect to the Dask scheduler at {address!r}: {type(exc).__name__}: {str(exc)[:200]}{hint};"
                 " check that a scheduler listens there (`dask scheduler`, then `dask worker ADDRESS`), or use"
-                " --dask local"
+                " a local cluster (dask=\"local\", --dask local)"
             ) from None
         try:
             self.client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)

@@ -179,8 +179,8 @@ def _problem_and_orbit(scenario):
         raise ScenarioError(
             f"the glideslope laws (RPOP and the optimal law of Zanetti & Clark) are Clohessy–Wiltshire results and"
             f" fly a circular target; this target's eccentricity is {scenario.target.eccentricity:g} — the"
-            " discretised QP with its Yamanaka–Ankersen dynamics is the answer there (rpoplan glideslope without"
-            " --simulate)", field="target.eccentricity")
+            " discretised QP with its Yamanaka–Ankersen dynamics is the answer there (rpoplan.glideslope.solve_qp, or"
+            " rpoplan glideslope without --simulate)", field="target.eccentricity")
     return ext["glideslope"], CircularOrbit.from_target(scenario.target)
 
 
