@@ -178,3 +178,29 @@ def test_sorted_unique_is_np_unique(values):
 
     got, ref = sorted_unique(values), np.unique(np.asarray(values, dtype=float))
     assert got.shape == ref.shape and np.array_equal(got, ref)
+
+
+def test_result_objects_are_formed_on_first_read_from_the_checked_states(numex):
+    # make_plan checks the states and forms the BurnResult / ConstraintResult objects when first read:
+    # they must be those of an independent propagation, and a pickle must carry values, not callables.
+    import pickle
+
+    from rpoplan.plans._info import Deferred
+
+    sy = assemble(numex)
+    dv = solve_exact(numex).components
+    plan = make_plan(sy, dv, "exact")
+    assert isinstance(plan.__dict__["_constraints"], Deferred) and isinstance(plan.__dict__["_burns"], Deferred)
+    ref = _propagated(numex, plan.dv)  # dv reads the burns: formed now
+    assert not isinstance(plan.__dict__["_burns"], Deferred)
+    _assert_same_states(plan.constraint_states, ref, numex)
+    for c, r, s in zip(numex.constraints, plan.constraints, plan.constraint_states):
+        assert r.label == c.label and r.target == c.target
+        assert r.achieved == pytest.approx(float(c.achieved(s)), rel=1e-13, abs=1e-300)
+    fresh = make_plan(sy, dv, "exact")
+    state = pickle.loads(pickle.dumps(fresh)).__dict__
+    assert not any(isinstance(v, Deferred) for v in state.values())
+    assert [r.achieved for r in state["_constraints"]] == [r.achieved for r in plan.constraints]
+    assert [b.magnitude for b in state["_burns"]] == [b.magnitude for b in plan.burns]
+    with pytest.raises(TypeError, match="burns and constraints"):
+        rpoplan.Plan(scenario=numex, system=plan.system, method="exact", components=plan.components)

@@ -13,7 +13,7 @@ from collections.abc import MutableMapping
 from dataclasses import dataclass, field
 from typing import Any, Iterator
 
-__all__ = ["PlanInfo", "Deferred"]
+__all__ = ["PlanInfo", "Deferred", "LazyField", "resolve_lazy"]
 
 
 class Deferred:
@@ -29,8 +29,11 @@ class Deferred:
         self.fn, self.args = fn, args
 
 
-class _Lazy:
-    """A dataclass field whose value may be :class:`Deferred` (resolved on first read; default None)."""
+class LazyField:
+    """A dataclass field whose value may be :class:`Deferred` (resolved on first read; default None).
+
+    The value lives under ``"_" + name`` in the instance's ``__dict__``.
+    """
 
     def __set_name__(self, owner, name):
         self.key = "_" + name
@@ -45,6 +48,28 @@ class _Lazy:
 
     def __set__(self, obj, value):
         obj.__dict__[self.key] = value
+
+
+def resolve_lazy(obj, names) -> dict:
+    """Evaluate every :class:`Deferred` of the lazy fields ``names`` of ``obj``; return ``obj.__dict__``.
+
+    For ``__getstate__``: a pickle carries values, not the callables that would make them.
+
+    Parameters
+    ----------
+    obj : object
+        An instance with :class:`LazyField` attributes.
+    names : iterable of str
+        Their names.
+
+    Returns
+    -------
+    state : dict
+        The instance's ``__dict__``, every lazy value resolved.
+    """
+    for f in names:
+        getattr(obj, f)
+    return obj.__dict__
 
 
 @dataclass(eq=False, repr=False)
@@ -144,7 +169,7 @@ class PlanInfo(MutableMapping):
     keep_out: tuple | None = None
     keep_out_rounds: int | None = None
     safety: Any = None
-    ei_separation: tuple | None = _Lazy()  # may be set Deferred (:class:`Deferred`)
+    ei_separation: tuple | None = LazyField()  # may be set Deferred (:class:`Deferred`)
     resolve: dict | None = None
     solver_fallback: str | None = None
     extra: dict = field(default_factory=dict)
@@ -179,9 +204,7 @@ class PlanInfo(MutableMapping):
         return out
 
     def __getstate__(self):  # a Deferred holds a callable: send the value
-        for f in _LAZY:
-            getattr(self, f)
-        return self.__dict__
+        return resolve_lazy(self, _LAZY)
 
     # ------------------------------------------------------------------ mapping view
     def __getitem__(self, key: str):
@@ -272,6 +295,6 @@ class PlanInfo(MutableMapping):
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(PlanInfo) if f.name != "extra")
 _FIELD_SET = frozenset(_FIELDS)
-_LAZY = tuple(k for k, v in vars(PlanInfo).items() if isinstance(v, _Lazy))
+_LAZY = tuple(k for k, v in vars(PlanInfo).items() if isinstance(v, LazyField))
 _STORED = {k: vars(PlanInfo)[k].key for k in _LAZY}  # a lazy field's value lives under its private key
 _DEFAULT_STATE = {k: v for k, v in PlanInfo().__dict__.items() if k != "extra"}

@@ -13,7 +13,7 @@ from ..assembly import LinearSystem
 from ..scenario import ANGLE_KEYS, Scenario, constraint_unit, wrap_angle
 from ._approach import horizon_end
 from ._check import check_states
-from ._info import PlanInfo
+from ._info import Deferred, LazyField, PlanInfo, resolve_lazy
 from ..dynamics import constraint_states, propagate
 from ..dynamics._propagate import constraint_rows, firing
 
@@ -127,7 +127,9 @@ class Plan:
     constraints : tuple of ConstraintResult
         Achieved values come from propagating the plan through the
         model's transition matrices burn by burn (Dannemiller eq. 1), not from ``A s0 + B dv``,
-        so they check the assembly too.
+        so they check the assembly too.  :func:`make_plan` checks the states when it builds the
+        plan and forms these result objects when first read (a sweep's re-solves read only
+        :attr:`components`).
     objective, solver, status : optional
         Set by the optimisation methods: J(dv) in the scenario's units, the back-end, its status.
     info : PlanInfo
@@ -145,8 +147,8 @@ class Plan:
     system: LinearSystem
     method: str
     components: np.ndarray
-    burns: tuple[BurnResult, ...]
-    constraints: tuple[ConstraintResult, ...]
+    burns: tuple[BurnResult, ...] = LazyField()  # required (__post_init__); may be Deferred (make_plan)
+    constraints: tuple[ConstraintResult, ...] = LazyField()
     objective: float | None = None
     solver: str | None = None
     status: str | None = None
@@ -154,8 +156,13 @@ class Plan:
     constraint_states: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self):
+        if self.burns is None or self.constraints is None:
+            raise TypeError("Plan() needs its burns and constraints")
         if not isinstance(self.info, PlanInfo):
             object.__setattr__(self, "info", PlanInfo.of(self.info))
+
+    def __getstate__(self):  # a Deferred holds a callable: send the values
+        return resolve_lazy(self, ("burns", "constraints"))
 
     # ------------------------------------------------------------------ arrays
     @property
@@ -368,6 +375,36 @@ def _layout(constraints: tuple, length_unit: str) -> tuple[list, list, list, lis
             [i for i, c in enumerate(constraints) if c.key in ANGLE_KEYS])
 
 
+def _burn_results(burns: tuple, vecs: np.ndarray, zero_burns, fired: np.ndarray) -> tuple:
+    """One :class:`BurnResult` per burn (Δv rows of ``vecs``); the shared ``zero_burns`` where none fires."""
+    if zero_burns is None:
+        mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
+        return tuple(_frozen(BurnResult, name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k])
+                     for k, b in enumerate(burns))
+    out = list(zero_burns)
+    v = vecs[fired]
+    mags = np.sqrt(np.einsum("ij,ij->i", v, v)).tolist()
+    for i, k in enumerate(fired.tolist()):
+        b = burns[k]
+        out[k] = _frozen(BurnResult, name=b.name, time=b.time, dv=vecs[k], magnitude=mags[i])
+    return tuple(out)
+
+
+def _constraint_results(sc, states: np.ndarray) -> tuple:
+    """One :class:`ConstraintResult` per constraint from the checked states at its epoch."""
+    if not sc.constraints:
+        return ()
+    labels, targets, units, angles = _layout(sc.constraints, sc.length_unit)
+    ach = np.einsum("ij,ij->i", constraint_rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
+    res = [a - t for a, t in zip(ach, targets)]
+    for i in angles:
+        c = sc.constraints[i]
+        ach[i] = float(c.achieved(states[i]))
+        res[i] = float(wrap_angle(c.key, ach[i] - c.target))
+    return tuple(_frozen(ConstraintResult, label=lab, target=t, achieved=a, residual=r, unit=u)
+                 for lab, t, a, r, u in zip(labels, targets, ach, res, units))
+
+
 def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, vectors=None, **extra) -> Plan:
     """Build a :class:`Plan` from solved components, checking every constraint by propagation.
 
@@ -405,40 +442,16 @@ def make_plan(system: LinearSystem, dv, method: str, *, zero_burns=None, vectors
     vecs = system.dv_vectors(dv) if vectors is None else vectors
     vecs.setflags(write=False)  # before the burns take their rows as views
     fired = firing(vecs)
-    if zero_burns is None:
-        mags = np.sqrt(np.einsum("ij,ij->i", vecs, vecs)).tolist()  # one pass, not a norm call per burn
-        burns = tuple(
-            _frozen(BurnResult, name=b.name, time=b.time, dv=vecs[k], magnitude=mags[k]) for k, b in enumerate(sc.burns)
-        )
-    else:
-        out = list(zero_burns)
-        v = vecs[fired]
-        mags = np.sqrt(np.einsum("ij,ij->i", v, v)).tolist()
-        for i, k in enumerate(fired.tolist()):
-            b = sc.burns[k]
-            out[k] = _frozen(BurnResult, name=b.name, time=b.time, dv=vecs[k], magnitude=mags[i])
-        burns = tuple(out)
-    results = []
-    if not sc.constraints:
-        states = np.zeros((0, 6))
-        check_states(sc, dv, states)
-    else:
-        states = constraint_states(sc, vecs, fired)
-        check_states(sc, dv, states)
-        labels, targets, units, angles = _layout(sc.constraints, sc.length_unit)
-        ach = np.einsum("ij,ij->i", constraint_rows(sc.constraints), states).tolist()  # c · s, as Constraint.achieved
-        res = [a - t for a, t in zip(ach, targets)]
-        for i in angles:
-            c = sc.constraints[i]
-            ach[i] = float(c.achieved(states[i]))
-            res[i] = float(wrap_angle(c.key, ach[i] - c.target))
-        results = [_frozen(ConstraintResult, label=lab, target=t, achieved=a, residual=r, unit=u)
-                   for lab, t, a, r, u in zip(labels, targets, ach, res, units)]
+    states = constraint_states(sc, vecs, fired) if sc.constraints else np.zeros((0, 6))
+    check_states(sc, dv, states)
     dv.setflags(write=False)
     states.setflags(write=False)
     unknown = set(extra) - {"objective", "solver", "status", "info"}
     if unknown:
         raise TypeError(f"make_plan() got unexpected keyword arguments {sorted(unknown)}")
-    return _frozen(Plan, scenario=sc, system=system, method=method, components=dv, burns=burns,
-                   constraints=tuple(results), objective=extra.get("objective"), solver=extra.get("solver"),
-                   status=extra.get("status"), info=PlanInfo.of(extra.get("info")), constraint_states=states)
+    # The result objects are formed when first read (LazyField): the checks above are the plan's.
+    return _frozen(Plan, scenario=sc, system=system, method=method, components=dv,
+                   _burns=Deferred(_burn_results, sc.burns, vecs, zero_burns, fired),
+                   _constraints=Deferred(_constraint_results, sc, states), objective=extra.get("objective"),
+                   solver=extra.get("solver"), status=extra.get("status"), info=PlanInfo.of(extra.get("info")),
+                   constraint_states=states)
