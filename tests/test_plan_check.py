@@ -204,3 +204,27 @@ def test_result_objects_are_formed_on_first_read_from_the_checked_states(numex):
     assert [b.magnitude for b in state["_burns"]] == [b.magnitude for b in plan.burns]
     with pytest.raises(TypeError, match="burns and constraints"):
         rpoplan.Plan(scenario=numex, system=plan.system, method="exact", components=plan.components)
+
+
+def test_check_states_finds_every_non_finite_number_and_only_those(numex):
+    from rpoplan.plans import check_states
+
+    dv = np.ones(10)
+    states = np.ones((len(numex.constraints), 6))
+    states[:, 0] = 5e4  # no elevation constraint at zero range
+    check_states(numex, dv, states)
+    for bad in (np.nan, np.inf, -np.inf):
+        d = dv.copy()
+        d[3] = bad
+        with pytest.raises(rpoplan.PlanCheckError, match="non-finite burn components"):
+            check_states(numex, d, states)
+        s = states.copy()
+        s[2, 4] = bad
+        with pytest.raises(rpoplan.PlanCheckError, match="not finite at the constraint epochs"):
+            check_states(numex, dv, s)
+    # Opposite infinities and huge finite values (a sum of them would overflow) are told apart.
+    s = states.copy()
+    s[0, 1], s[1, 1] = np.inf, -np.inf
+    with pytest.raises(rpoplan.PlanCheckError, match="not finite"):
+        check_states(numex, dv, s)
+    check_states(numex, np.full(10, 1e308), np.full_like(states, 1e308))
