@@ -41,8 +41,8 @@ def real(v: Any) -> float | None:
         return None
     try:
         return float(v)
-    except OverflowError:  # an integer beyond double range (e.g. a TOML 10**400)
-        return math.copysign(math.inf, v)
+    except OverflowError:  # an integer beyond double range (e.g. a TOML 10**400); copysign would overflow too
+        return math.inf if v > 0 else -math.inf
 
 
 def whole(v: Any) -> int | None:
