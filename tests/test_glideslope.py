@@ -503,6 +503,15 @@ def test_bad_library_inputs():
         solve_qp(0.0, W, 100.0, 0.0, 0.0, -0.01, 1000.0, 10, solver="gurobi-ish")
     with pytest.raises(ScenarioError, match="V-bar"):
         OptimalLaw.for_offset(0.0, W, offset_z=1.0)
+    # An integer beyond double range is a ScenarioError, not an OverflowError.
+    with pytest.raises(ScenarioError, match=r"\[−π, π\]"):
+        stm(10**400, W, 10.0)
+    with pytest.raises(ScenarioError, match="duration must be finite"):
+        optimal_solution(0.0, W, 100.0, 0.0, 0.0, -0.01, 10**400)
+    # A bool is not a mean motion (True passed as 1 rad/s).
+    with pytest.raises(ScenarioError, match="mean motion") as e:
+        GlideslopeProblem(theta=0.5, omega=True, r0=250.0, rdot0=0.0, rf=15.0, rdotf=0.0)
+    assert e.value.field == "target"
 
 
 def test_units_are_converted(vbar):

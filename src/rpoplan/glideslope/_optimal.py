@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import ScenarioError
+from .._validate import real
 from ._geometry import VBAR_SIN, check_theta, line_trig
 from ._modal import MIN_SPAN, SHORT_SPAN, ModalArc, Modes, quadrature_nodes
 
@@ -37,18 +38,17 @@ __all__ = ["OptimalLaw", "OptimalSolution", "optimal_solution", "BOUNDARY_TOL"]
 
 def _check_span(omega: float, dt, field: str) -> float:
     """Δt as a float, or a ScenarioError if it is not finite or ωΔt < :data:`MIN_SPAN`."""
-    if isinstance(dt, bool) or not isinstance(dt, (int, float, np.floating, np.integer)) or not (
-        math.isfinite(dt) and dt > 0.0
-    ):
+    x = real(dt)
+    if x is None or not (math.isfinite(x) and x > 0.0):
         raise ScenarioError(f"{field.replace('_', ' ')} must be finite and > 0 s, got {dt!r}", field=field)
-    if omega * dt < MIN_SPAN:
+    if omega * x < MIN_SPAN:
         raise ScenarioError(
-            f"{field.replace('_', ' ')} {float(dt)!r} s is too short: ωΔt = {omega * dt:.3g} < {MIN_SPAN:g} "
+            f"{field.replace('_', ' ')} {x!r} s is too short: ωΔt = {omega * x:.3g} < {MIN_SPAN:g} "
             f"(the costates grow like 1/(ωΔt)³ and underflow/overflow below it); give at least "
             f"{MIN_SPAN / omega:.3g} s",
             field=field,
         )
-    return float(dt)
+    return x
 
 
 @dataclass(frozen=True, eq=False)

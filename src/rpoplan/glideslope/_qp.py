@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import CrossCheckError, ScenarioError, SolverError, SolverNotFound
+from .._validate import whole
 from ..backends import ACCURATE_QP_SOLVERS
 from ._hyperbolic import shc
 from ._geometry import check_theta
@@ -70,16 +71,17 @@ QP_MAX_STEP = 1.0
 
 def check_steps(n) -> int:
     """N as an int, or a ScenarioError naming the limits 2 ≤ N ≤ :data:`QP_MAX_STEPS`."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+    k = whole(n)
+    if k is None or k < 2:
         raise ScenarioError(f"the QP needs an integer number of steps N ≥ 2, got {n!r}", field="qp_steps")
-    if n > QP_MAX_STEPS:
+    if k > QP_MAX_STEPS:
         raise ScenarioError(
-            f"{int(n)} QP steps exceed the limit of {QP_MAX_STEPS} (QP_MAX_STEPS: beyond it the solve takes"
+            f"{k} QP steps exceed the limit of {QP_MAX_STEPS} (QP_MAX_STEPS: beyond it the solve takes"
             f" minutes); the discretisation error is already ~1e-10 relative at {QP_MAX_STEPS} steps, "
             f"give qp_steps ≤ {QP_MAX_STEPS}",
             field="qp_steps",
         )
-    return int(n)
+    return k
 
 
 def _zoh(m: float, s):

@@ -41,6 +41,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._errors import CrossCheckError, ScenarioError, SolverError, SolverNotFound
+from .._validate import whole
 from ._geometry import check_theta
 from ._qp import FEASIBILITY_TOL
 
@@ -299,10 +300,10 @@ def solve_qp_model(problem, n: int | None = None, *, solver: str = "kkt", check:
             "give [glideslope] duration (s) for an eccentric target: the default transfer time is RPOP's, a"
             " Clohessy–Wiltshire result", field="glideslope.duration")
     duration = float(problem.duration)
-    n = problem.qp_steps if n is None else n
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4 or n % 2:
-        raise ScenarioError(f"the eccentric-target QP needs an even number of steps ≥ 4, got {n!r}", field="qp_steps")
-    n = int(n)
+    given = problem.qp_steps if n is None else n
+    n = whole(given)
+    if n is None or n < 4 or n % 2:
+        raise ScenarioError(f"the eccentric-target QP needs an even number of steps ≥ 4, got {given!r}", field="qp_steps")
     if n > MODEL_QP_MAX_STEPS:
         raise ScenarioError(f"{n} steps exceed the limit of {MODEL_QP_MAX_STEPS} for the eccentric-target QP",
                             field="qp_steps")

@@ -23,10 +23,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from .._errors import ScenarioError, suggest
-from ._validate import number as _num
+from .._validate import real, whole
+from ._validate import number as _num, positive
 from .._units import LENGTH_UNITS, from_metres, to_metres
 
 __all__ = ["GlideslopeProblem", "parse_glideslope", "GLIDESLOPE_KEYS", "MAX_GUIDANCE_CALLS", "MAX_SIMULATED_CALLS",
@@ -71,9 +70,9 @@ def line_trig(theta: float) -> tuple[float, float]:
 
 def check_theta(theta, field: str = "theta") -> float:
     """Return θ (rad) as float, or raise if it is not finite or outside [−π, π]."""
-    if isinstance(theta, bool) or not isinstance(theta, (int, float, np.floating, np.integer)):
+    th = real(theta)
+    if th is None:
         raise ScenarioError(f"approach angle must be a number in rad, got {theta!r}", field=field)
-    th = float(theta)
     if not math.isfinite(th) or abs(th) > math.pi:
         raise ScenarioError(
             f"approach angle must be in [−π, π] rad ([−180, 180] deg), got {th!r} rad; "
@@ -179,7 +178,8 @@ def _validate(p: GlideslopeProblem, field: str) -> None:
     u = p.length_unit if p.length_unit in LENGTH_UNITS else "m"
     show = lambda v: f"{from_metres(v, u):g} {u}"  # noqa: E731  (values as the user wrote them)
     check_theta(p.theta, field=f"{field}.theta")
-    if not (isinstance(p.omega, (int, float)) and math.isfinite(p.omega) and p.omega > 0):
+    w = real(p.omega)
+    if w is None or not (math.isfinite(w) and w > 0):
         raise ScenarioError(f"mean motion must be finite and > 0 rad/s, got {p.omega!r}", field="target")
     for k in ("r0", "rdot0", "rf", "rdotf"):
         _num(getattr(p, k), f"{field}.{k}")
@@ -211,10 +211,9 @@ def _validate(p: GlideslopeProblem, field: str) -> None:
         raise ScenarioError(f"offset must be [x, z], got {p.offset!r}", field=f"{field}.offset")
     for v in p.offset:
         _num(v, f"{field}.offset")
-    gi = _num(p.guidance_interval, f"{field}.guidance_interval")
-    if gi <= 0:
-        raise ScenarioError(f"guidance interval must be > 0 s, got {gi!r}", field=f"{field}.guidance_interval")
-    if isinstance(p.qp_steps, bool) or not isinstance(p.qp_steps, int) or p.qp_steps < 2:
+    positive(p.guidance_interval, f"{field}.guidance_interval", "s")
+    n = whole(p.qp_steps)
+    if n is None or n < 2:
         raise ScenarioError(f"qp_steps must be an integer ≥ 2, got {p.qp_steps!r}", field=f"{field}.qp_steps")
     if p.length_unit not in LENGTH_UNITS:
         raise ScenarioError(f"unknown length unit {p.length_unit!r}", field="length_unit")
@@ -332,9 +331,9 @@ def parse_glideslope(raw, *, length_unit: str, omega: float, model=None, t0: flo
         raise ScenarioError(f"offset must be a list [x, z] in {length_unit}, got {off!r}", field=f"{field}.offset")
     offset = tuple(to_metres(_num(v, f"{field}.offset"), length_unit) for v in off)
     dur = raw.get("duration")
-    qp = raw.get("qp_steps", 1000)
-    if isinstance(qp, bool) or not isinstance(qp, int):
-        raise ScenarioError(f"qp_steps must be an integer ≥ 2, got {qp!r}", field=f"{field}.qp_steps")
+    qp = whole(raw.get("qp_steps", 1000))
+    if qp is None:
+        raise ScenarioError(f"qp_steps must be an integer ≥ 2, got {raw['qp_steps']!r}", field=f"{field}.qp_steps")
     values = dict(
         theta=theta,
         omega=float(omega),
