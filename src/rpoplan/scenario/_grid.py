@@ -24,6 +24,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .._errors import ScenarioError
+from .._validate import whole
 from ._validate import components, epoch, event_time, keys, number, type_name
 
 __all__ = ["GridSpec", "parse_grid", "MAX_GRID_COUNT"]
@@ -122,14 +123,14 @@ def parse_grid(raw: Any, *, t0: float, events: Mapping[str, float], omega: float
         raise ScenarioError(f"grid start {start} s is before the initial time {t0} s", field=f"{field}.start")
     if not end > start:
         raise ScenarioError(f"grid end {end} s must be after its start {start} s", field=f"{field}.end")
-    n = d["count"]
     incl = d.get("include_endpoints", True)
     if not isinstance(incl, bool):
         raise ScenarioError(f"expected true or false, got {incl!r}", field=f"{field}.include_endpoints")
     lo = 2 if incl else 1
-    if isinstance(n, bool) or not isinstance(n, int) or n < lo:
+    n = whole(d["count"])
+    if n is None or n < lo:
         raise ScenarioError(
-            f"expected an integer ≥ {lo}, got {n!r} ({type_name(n)})"
+            f"expected an integer ≥ {lo}, got {d['count']!r} ({type_name(d['count'])})"
             + ("; with include_endpoints = true the grid needs both ends" if incl else ""),
             field=f"{field}.count",
         )

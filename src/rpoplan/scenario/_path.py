@@ -21,6 +21,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .._errors import ScenarioError
+from .._validate import whole
 from ._objects import time_label
 from ._validate import epoch, event_time, keys, number, vec3
 
@@ -227,9 +228,9 @@ def parse_path(raw: Any, *, t0: float, events: Mapping[str, float], omega: float
             where = f"{p['from'] if isinstance(p['from'], str) else f't={time_label(t)}'}.." \
                     f"{p['to'] if isinstance(p['to'], str) else f't={time_label(end)}'}"
             if "samples" in p:
-                n_samples = p["samples"]
-                if isinstance(n_samples, bool) or not isinstance(n_samples, int) or not 2 <= n_samples <= MAX_PATH_SAMPLES:
-                    raise ScenarioError(f"expected an integer from 2 to {MAX_PATH_SAMPLES}, got {n_samples!r}",
+                n_samples = whole(p["samples"])
+                if n_samples is None or not 2 <= n_samples <= MAX_PATH_SAMPLES:
+                    raise ScenarioError(f"expected an integer from 2 to {MAX_PATH_SAMPLES}, got {p['samples']!r}",
                                         field=f"{f}.samples")
         if "samples" in p and end is None:
             raise ScenarioError("samples goes with an interval (from/to), not with a single epoch", field=f"{f}.samples")
