@@ -106,6 +106,10 @@ def test_work_is_bounded_and_inputs_are_checked():
     with pytest.raises(ScenarioError) as e:
         glideslope_monte_carlo(sc, "rpop", 3)
     assert e.value.field == "dispersion"
+    for bad in (True, "60"):  # float() took both: a guidance interval of 1 s and of 60 s
+        with pytest.raises(ScenarioError, match="finite and > 0 s") as e:
+            glideslope_monte_carlo(sc, "rpop", 3, dispersion=Dispersion.zero(), interval=bad)
+        assert e.value.field == "interval"
 
 
 def test_an_absurd_dispersion_fails_samples_not_the_run():

@@ -104,6 +104,12 @@ def test_bad_options(numex):
         iterate(plan, jacobian="broyden")
     with pytest.raises(ScenarioError, match="max_iter"):
         iterate(plan, max_iter=0)
+    # A bool is not a number (it was a tolerance of 1, a finite-difference step of 1); a string is not either.
+    for kw, field in ((dict(tol=True), "tol"), (dict(fd_step=True, jacobian="fd"), "fd_step"),
+                      (dict(fd_step="1e-3", jacobian="fd"), "fd_step")):
+        with pytest.raises(ScenarioError, match="finite number > 0") as ei:
+            iterate(plan, **kw)
+        assert ei.value.field == field
     with pytest.raises(ScenarioError, match="Plan"):
         verify(42)
 

@@ -173,18 +173,20 @@ def compare_linear(scenario, dispersion=None, *, samples: int | None = None, see
         A figure outside its interval.
     """
     from .._errors import ScenarioError
+    from .._validate import real
     from ..lincov import linear_covariance
     from ..scenario import Scenario, load_scenario
     from ._runner import sweep
 
-    if not (isinstance(alpha, (int, float)) and not isinstance(alpha, bool) and 0 < alpha < 1):
+    a = real(alpha)
+    if a is None or not 0 < a < 1:
         raise ScenarioError(f"alpha must be a false-alarm rate in (0, 1), got {alpha!r}", field="alpha")
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     lc = linear_covariance(scenario, dispersion, guidance=guidance)
     res = sweep(scenario, dispersion, samples=samples, seed=seed, guidance=guidance, output_moments=True,
                 **sweep_options)
-    return compare_results(lc, res, alpha)
+    return compare_results(lc, res, a)
 
 
 def compare_results(lc, res, alpha: float = ALPHA) -> LinearComparison:

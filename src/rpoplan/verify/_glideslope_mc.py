@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import ConvergenceError, ScenarioError
+from .._validate import real, whole
 from .._progress import make_progress
 from ..scenario._dispersion import BLOCK, block_normals
 from ..scenario._error_models import execute_gates
@@ -307,11 +308,13 @@ def glideslope_monte_carlo(scenario, law: str = "rpop", samples: int | None = No
     t_start = time.perf_counter()
     if law not in LAWS:
         raise ScenarioError(f"unknown law {law!r}; use 'rpop' or 'optimal'", field="law")
-    if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or not 1 <= substeps <= 1000:
+    k = whole(substeps)
+    if k is None or not 1 <= k <= 1000:
         raise ScenarioError(f"substeps must be a whole number from 1 to 1000, got {substeps!r}", field="substeps")
+    substeps = k
     prob, orbit = _problem_and_orbit(scenario)
-    dt = float(prob.guidance_interval if interval is None else interval)
-    if not (math.isfinite(dt) and dt > 0):
+    dt = real(prob.guidance_interval if interval is None else interval)
+    if dt is None or not (math.isfinite(dt) and dt > 0):
         raise ScenarioError(f"the guidance interval must be finite and > 0 s, got {interval!r}", field="interval")
     gains = PDGains() if gains is None else gains
     unit = to_metres(1.0, getattr(scenario, "length_unit", "m"))

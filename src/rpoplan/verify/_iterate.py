@@ -25,6 +25,7 @@ import numpy as np
 
 from ..assembly import MAX_CONDITION, physical_condition
 from .._errors import ConvergenceError, ScenarioError
+from .._validate import real, whole
 from ..plans import Plan, make_plan
 from .._units import LENGTH_UNITS
 from ._truth import TruthModel
@@ -123,9 +124,11 @@ class IterationResult:
 
 
 def _check_options(tol, max_iter, jacobian):
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
+    x = real(tol)
+    if x is None or not (math.isfinite(x) and x > 0):
         raise ScenarioError(f"tol must be a finite number > 0 (length unit, per second), got {tol!r}", field="tol")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+    n = whole(max_iter)
+    if n is None or n < 1:
         raise ScenarioError(f"max_iter must be an integer ≥ 1, got {max_iter!r}", field="max_iter")
     if jacobian not in JACOBIANS:
         raise ScenarioError(
@@ -133,6 +136,7 @@ def _check_options(tol, max_iter, jacobian):
             " of the truth model)",
             field="jacobian",
         )
+    return x, n
 
 
 def iterate(
@@ -189,16 +193,16 @@ def iterate(
     sc = plan.scenario
     if tol is None:
         tol = DEFAULT_TOL_M / LENGTH_UNITS[sc.length_unit]
-    _check_options(tol, max_iter, jacobian)
+    tol, max_iter = _check_options(tol, max_iter, jacobian)
     _check_acceleration(acceleration)
     system = plan.system
     truth = _truth_for(sc, truth, frame)
     if not sc.constraints:
         raise ScenarioError("the scenario has no constraints to iterate on", field="constraint")
     tols = row_tolerances(sc, tol)
-    h = (1e-3 / LENGTH_UNITS[sc.length_unit]) if fd_step is None else float(fd_step)
-    if not (math.isfinite(h) and h > 0):
-        raise ScenarioError(f"fd_step must be > 0, got {fd_step!r}", field="fd_step")
+    h = (1e-3 / LENGTH_UNITS[sc.length_unit]) if fd_step is None else real(fd_step)
+    if h is None or not (math.isfinite(h) and h > 0):
+        raise ScenarioError(f"fd_step must be a finite number > 0, got {fd_step!r}", field="fd_step")
 
     def residual(dv: np.ndarray) -> np.ndarray:
         states, _, _, traj = _evaluate(sc, truth, system.dv_vectors(dv))
