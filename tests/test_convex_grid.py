@@ -260,6 +260,8 @@ def test_infeasible_bounds_are_an_rpoplan_and_value_error():
         ({"start": "NC", "end": "TPF", "count": 1}, "grid.count", "integer ≥ 2"),
         ({"start": "NC", "end": "TPF", "count": 10, "components": ["x", "w"]}, "grid.components", "unknown component"),
         ({"start": 0.0, "end": "TPF", "count": 10}, "grid.start", "before the initial time"),
+        ({"start": "NC", "end": "TPF", "count": 10, "max_dv": 0.0}, "grid.max_dv", r"must be > 0 \(length unit/s\)"),
+        ({"start": "NC", "end": "TPF", "count": 10, "max_dv": "1"}, "grid.max_dv", "expected a number"),
     ],
 )
 def test_grid_table_errors(table, field, match):

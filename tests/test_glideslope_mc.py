@@ -130,3 +130,24 @@ def test_cli_monte_carlo_prints_docking_accuracy(capsys):
     assert main(["glideslope", str(DISPERSED), "--monte-carlo", "3"]) == 0
     out = capsys.readouterr().out
     assert "closed-loop Monte Carlo" in out and "lateral offset [m] p99.7" in out
+
+
+@pytest.mark.parametrize("bad", [0.0, -600.0, math.nan, "600", True])
+def test_a_bad_optimal_duration_is_named_not_replaced(bad):
+    # 0 used to fall through to the problem's duration (``duration or …``), a negative one to read as a
+    # guidance interval longer than the transfer, a string to a ValueError.
+    sc = rpoplan.load_scenario(VBAR)
+    with pytest.raises(ScenarioError) as err:
+        simulate_glideslope(sc, "optimal", duration=bad)
+    assert err.value.field == "duration"
+    with pytest.raises(ScenarioError) as err:
+        glideslope_monte_carlo(sc, "optimal", dispersion=Dispersion.zero(samples=1), duration=bad)
+    assert err.value.field == "duration"
+
+
+def test_the_optimal_law_flies_the_duration_it_is_given():
+    sc = rpoplan.load_scenario(VBAR)
+    rpop = simulate_glideslope(sc, "rpop")
+    assert simulate_glideslope(sc, "optimal").duration == pytest.approx(rpop.duration, abs=1.0)
+    assert simulate_glideslope(sc, "optimal", duration=1.2 * rpop.duration).duration == pytest.approx(
+        1.2 * rpop.duration, abs=1.0)

@@ -75,6 +75,9 @@ def test_unknown_top_level_key(numex):
         (("target", "period"), -5400.0, "period must be > 0"),
         (("target", "period"), 3000.0, "inside the body"),
         (("length_unit",), "furlong", "unknown length unit 'furlong'"),
+        (("burn", 0, "max_dv"), 0.0, "burn[0] (NC).max_dv: must be > 0 (length unit/s), got 0.0"),
+        (("burn", 2, "max_dv"), -3.0, "must be > 0 (length unit/s), got -3.0"),
+        (("burn", 2, "max_dv"), "5", "expected a number, got '5' (str)"),
     ],
 )
 def test_wrong_values(numex, path, value, expect):

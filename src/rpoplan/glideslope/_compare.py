@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import ConvergenceError, ScenarioError
+from .._validate import positive
 from ._geometry import line_trig
 from ._modal import quadrature_nodes
 from ._optimal import OptimalSolution, optimal_solution
@@ -238,7 +239,7 @@ def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) ->
         The closed-form trajectory it was integrated on.
     """
     problem.require_circular("the optimal glideslope law")
-    T = duration if duration is not None else (problem.duration or _rpop_ref(problem).duration)
+    T = law_duration(problem, "optimal", duration)
     sol = optimal_solution(
         problem.theta, problem.omega, problem.r0, problem.rdot0, problem.rf, problem.rdotf, T, offset_z=problem.offset[1]
     )
@@ -250,6 +251,37 @@ def optimal_budget(problem: GlideslopeProblem, duration: float | None = None) ->
         LawBudget(law="optimal", total_dv=float(w @ np.hypot(ur, ut)), integrated_u2=float(w @ (ur * ur + ut * ut)), duration=T),
         sol,
     )
+
+
+def law_duration(problem: GlideslopeProblem, law: str, duration=None, rpop: RpopReference | None = None) -> float:
+    """The transfer time a law flies: RPOP's own; the optimal law's ``duration``, else the problem's, else RPOP's.
+
+    Parameters
+    ----------
+    problem : GlideslopeProblem
+    law : {"rpop", "optimal"}
+    duration : float, optional
+        The optimal law's transfer time, s (> 0; ignored by RPOP, whose transfer time is set by its profile).
+    rpop : RpopReference, optional
+        The problem's RPOP reference, when the caller has it.
+
+    Returns
+    -------
+    T : float
+        Transfer time, s.
+
+    Raises
+    ------
+    ScenarioError
+        ``duration`` is not a finite number > 0 (field ``duration``).
+    """
+    if duration is not None:
+        duration = positive(duration, "duration", "s")
+    if law == "optimal" and duration is not None:
+        return duration
+    if law == "optimal" and problem.duration is not None:
+        return float(problem.duration)
+    return (_rpop_ref(problem) if rpop is None else rpop).duration
 
 
 def _rpop_ref(problem: GlideslopeProblem) -> RpopReference:

@@ -25,7 +25,8 @@ import numpy as np
 
 from .._errors import ScenarioError
 from .._validate import whole
-from ._validate import components, epoch, event_time, keys, number, type_name
+from ._validate import components, epoch, event_time, keys, type_name
+from ._validate import max_dv as check_max_dv
 
 __all__ = ["GridSpec", "parse_grid", "MAX_GRID_COUNT"]
 
@@ -145,9 +146,7 @@ def parse_grid(raw: Any, *, t0: float, events: Mapping[str, float], omega: float
         raise ScenarioError(f"expected a burn-name prefix without '@' or '=', got {prefix!r}", field=f"{field}.name")
     max_dv = None
     if "max_dv" in d:
-        max_dv = number(d["max_dv"], f"{field}.max_dv")
-        if max_dv <= 0:
-            raise ScenarioError(f"max_dv must be > 0, got {max_dv}", field=f"{field}.max_dv")
+        max_dv = check_max_dv(d["max_dv"], f"{field}.max_dv")
     return GridSpec(
         start=start, end=end, count=n, components=comps, include_endpoints=incl, name=prefix, max_dv=max_dv
     )

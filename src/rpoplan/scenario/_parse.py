@@ -42,6 +42,7 @@ from ._objects import (
 from ._validate import check_keys as _check_keys
 from ._validate import epoch as _epoch
 from ._validate import exactly_one as _exactly_one
+from ._validate import max_dv as _max_dv
 from ._validate import number as _number
 from ._validate import string as _string
 from ._absolute import parse_absolute
@@ -274,9 +275,7 @@ def _parse_burns(raw: Any, t0: float, target: Target) -> tuple[Burn, ...]:
         idx = components(b["components"], f"{f}.components")
         max_dv = None
         if "max_dv" in b:
-            max_dv = _number(b["max_dv"], f"{f}.max_dv")
-            if max_dv <= 0:
-                raise ScenarioError(f"max_dv must be > 0, got {max_dv}", field=f"{f}.max_dv")
+            max_dv = _max_dv(b["max_dv"], f"{f}.max_dv")
         bounds: dict[int, tuple[float, float]] = {}
         if "bounds" in b:
             bt = _table(b["bounds"], f"{f}.bounds")

@@ -16,7 +16,7 @@ import numpy as np
 from .._errors import ScenarioError, suggest
 from .._validate import number, positive, type_name
 
-__all__ = ["PHASE_RESOLUTION", "MAX_PHASE", "epoch", "type_name", "number", "positive", "string", "table", "check_keys", "exactly_one", "keys", "vec3", "event_time", "components"]
+__all__ = ["PHASE_RESOLUTION", "MAX_PHASE", "epoch", "type_name", "number", "positive", "string", "table", "check_keys", "exactly_one", "keys", "vec3", "event_time", "components", "max_dv"]
 
 
 #: Finest orbital phase (rad) every epoch of a scenario must be resolved to.  A double holds the
@@ -107,6 +107,23 @@ def event_time(v: Any, field: str, events: Mapping[str, float]) -> float:
             )
         return float(events[v])
     return number(v, field)
+
+
+def max_dv(v: Any, field: str) -> float:
+    """A burn's Δv cap: a finite number > 0 in the scenario's length unit per second, else a ScenarioError.
+
+    Parameters
+    ----------
+    v : object
+    field : str
+        The field named in the error (``burns[k].max_dv``, ``grid.max_dv``).
+
+    Returns
+    -------
+    cap : float
+        The largest ‖Δv‖ allowed, length unit/s.
+    """
+    return positive(v, field, "(length unit/s)")
 
 
 def components(v: Any, field: str) -> tuple[int, ...]:

@@ -299,7 +299,7 @@ def glideslope_monte_carlo(scenario, law: str = "rpop", samples: int | None = No
     import time
 
     from ..glideslope import OptimalLaw, rpop_impulses, rpop_reference
-    from ..glideslope._compare import DV_SCALE_LIMIT, velocity_scale
+    from ..glideslope._compare import DV_SCALE_LIMIT, law_duration, velocity_scale
     from ..scenario._dispersion import resolve_dispersion
     from .._units import to_metres
     from ._glideslope_sim import LAWS, PDGains
@@ -338,7 +338,7 @@ def glideslope_monte_carlo(scenario, law: str = "rpop", samples: int | None = No
     e_r = np.array([math.cos(th), math.sin(th)])
     e_t = np.array([-math.sin(th), math.cos(th)])
     ref0 = rpop_reference(th, w, prob.r0, prob.rf, prob.rdotf, offset_z=off[1])
-    T = ref0.duration if law == "rpop" else float(duration or prob.duration or ref0.duration)
+    T = law_duration(prob, law, duration, ref0)
     if dt > T:
         raise ScenarioError(f"the guidance interval {dt:g} s is longer than the transfer time {T:.6g} s",
                             field="interval")

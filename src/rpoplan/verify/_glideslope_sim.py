@@ -255,7 +255,7 @@ def simulate_glideslope(
     """
     from ..dynamics import cw_stm
     from ..glideslope import OptimalLaw, rpop_impulse, rpop_reference
-    from ..glideslope._compare import DV_SCALE_LIMIT, velocity_scale
+    from ..glideslope._compare import DV_SCALE_LIMIT, law_duration, velocity_scale
     from ..scenario._glideslope import MAX_SIMULATED_CALLS, guidance_calls
 
     if law not in LAWS:
@@ -279,7 +279,7 @@ def simulate_glideslope(
     e_r = np.array([math.cos(th), math.sin(th)])  # (x, z)
     e_t = np.array([-math.sin(th), math.cos(th)])
     ref0 = rpop_reference(th, w, prob.r0, prob.rf, prob.rdotf, offset_z=off[1])
-    T = ref0.duration if law == "rpop" else float(duration or prob.duration or ref0.duration)
+    T = law_duration(prob, law, duration, ref0)
     if dt > T:
         raise ScenarioError(
             f"the guidance interval {dt:g} s is longer than the transfer time {T:.6g} s; give an interval ≤ the"
