@@ -22,7 +22,7 @@ from ._errors import (
     UncontrollableError,
 )
 from .assembly import Controllability, IllConditionedWarning, controllability
-from .exact import ExactGains, precompute_gains, solve_exact
+from .exact import solve_exact
 from .plans import LinearityWarning, PlanCheckError
 from .plans import BurnResult, ConstraintResult, Plan, Trajectory
 from .scenario import Burn, Constraint, Scenario, Target, load_scenario
@@ -33,7 +33,8 @@ from ._version import __version__
 from ._lazy import lazy_getattr
 
 # Heavy layers, imported on first attribute access (PEP 562): "." is the submodule of that name.
-_LAZY = dict.fromkeys(("convex", "glideslope", "plotting", "verify", "solvers", "orbits", "export"), ".")
+_LAZY = {**dict.fromkeys(("convex", "glideslope", "plotting", "verify", "solvers", "orbits", "export"), "."),
+         **dict.fromkeys(("ExactGains", "precompute_gains"), ".exact")}
 __getattr__ = lazy_getattr(__name__, _LAZY)
 
 

@@ -18,9 +18,12 @@ from ._conditioning import (
     rate_power,
     require_controllable,
 )
-from ._positions import position_maps, state_maps
-from ._scaling import row_scaling
 from ._system import LinearSystem, assemble, burn_influence, influence
+from .._lazy import lazy_getattr
+
+# Imported when first used: the position maps and the solver-side scaling serve the convex methods.
+__getattr__ = lazy_getattr(__name__, {"position_maps": "._positions", "state_maps": "._positions",
+                                      "row_scaling": "._scaling"})
 
 __all__ = [
     "Controllability", "IllConditionedWarning", "LinearSystem", "MAX_CONDITION", "WARN_CONDITION", "assemble", "burn_influence",

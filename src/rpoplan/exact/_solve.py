@@ -7,7 +7,7 @@ import numpy as np
 from ..assembly import MAX_CONDITION, Controllability, LinearSystem, assemble, require_controllable
 from .._errors import NotSquareError, ScenarioError
 from ..safety import assess
-from ..plans import InequalityError, Plan, check_burn_limits, check_paths, check_plan, make_plan
+from ..plans import Plan, check_plan, make_plan
 from ..scenario import Scenario
 
 __all__ = ["solve_exact", "as_system", "check_square"]
@@ -97,9 +97,14 @@ _CONVEX_HINT = ("the exact method solves the equality system only and cannot enf
 def _check_inequalities(plan: Plan) -> None:
     """The exact plan against the scenario's caps, bounds and path constraints: a violation is an error."""
     sc = plan.scenario
-    if any(b.max_dv is not None or b.bounds for b in sc.burns):
-        plan.info["inequality_violation"] = check_burn_limits(plan, method_hint=_CONVEX_HINT)
+    caps = any(b.max_dv is not None or b.bounds for b in sc.burns)
     paths = sc.extensions.get("path", ())
+    if not caps and not paths:
+        return
+    from ..plans import InequalityError, check_burn_limits, check_paths  # only a scenario with limits needs them
+
+    if caps:
+        plan.info["inequality_violation"] = check_burn_limits(plan, method_hint=_CONVEX_HINT)
     if paths:
         checks = check_paths(plan, paths)
         plan.info["path"] = tuple(checks)

@@ -18,23 +18,22 @@ from ._check import (
     linearity,
     relative_residuals,
 )
-from ._inequalities import (
-    INEQUALITY_TOL,
-    PATH_TOL,
-    InequalityError,
-    PathCheck,
-    burn_limit_rows,
-    burn_violations,
-    check_burn_limits,
-    check_path,
-    bisect_bound,
-    check_paths,
-    path_epochs,
-)
-from ._approach import arc_approach, ArcApproach, ClosestApproach, closest_approach, coast_arcs, coast_bounds, coast_function, coast_samples
-from ._approach import CoastGrid, batch_approach, coast_grid, horizon_end, schedule_arcs
+from ..scenario import horizon_end
 from ._info import PlanInfo
 from ._plan import ACTIVE_SHARE, BurnResult, ConstraintResult, Plan, Trajectory, active_mask, make_plan
+from .._lazy import lazy_getattr
+
+# Imported when first used: a plan without caps, bounds or path constraints, whose closest approach is not
+# read (``rpoplan solve --quiet``, a sweep), needs neither the inequality proofs nor the approach kernel.
+_LAZY = {
+    **dict.fromkeys(("INEQUALITY_TOL", "PATH_TOL", "InequalityError", "PathCheck", "burn_limit_rows", "burn_violations",
+                     "check_burn_limits", "check_path", "bisect_bound", "check_paths", "path_epochs"), "._inequalities"),
+    **dict.fromkeys(("arc_approach", "ArcApproach", "ClosestApproach", "closest_approach", "coast_arcs", "coast_bounds",
+                     "coast_function", "coast_samples", "CoastGrid", "batch_approach", "coast_grid", "schedule_arcs"),
+                    "._approach"),
+}
+
+__getattr__ = lazy_getattr(__name__, _LAZY)
 
 __all__ = [
     "ACTIVE_SHARE", "active_mask", "BurnResult", "ConstraintResult", "INEQUALITY_TOL", "InequalityError", "LINEAR_LIMIT", "LINEAR_WARN",

@@ -45,10 +45,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..scenario import horizon_end
 from ._inequalities import _MAX_EVALS, PATH_TOL, bisect_bound
 
 __all__ = ["ArcApproach", "ClosestApproach", "CoastGrid", "batch_approach", "closest_approach", "coast_arcs",
-           "coast_grid", "coast_samples", "coast_bounds", "coast_function", "horizon_end", "refine_minima",
+           "coast_grid", "coast_samples", "coast_bounds", "coast_function", "refine_minima",
            "refine_roots", "polish_minima", "schedule_arcs", "arc_approach"]
 
 # Samples per revolution of the model's phase and per arc (as for the path constraints).
@@ -180,21 +181,6 @@ def schedule_arcs(a: float, b: float, burn_times) -> list[tuple[float, float]]:
         return [(a, a)]
     cuts = sorted({a, b} | {float(t) for t in burn_times if a < t < b})
     return list(zip(cuts[:-1], cuts[1:]))
-
-
-def horizon_end(scenario) -> float:
-    """The end of a plan's horizon: its last burn or constraint epoch (as :meth:`Plan.trajectory`).
-
-    Parameters
-    ----------
-    scenario : Scenario
-
-    Returns
-    -------
-    float
-        The epoch, s (at least t0).
-    """
-    return float(max([scenario.t0] + [b.time for b in scenario.burns] + [c.time for c in scenario.constraints]))
 
 
 def coast_samples(model, ta: float, tb: float) -> np.ndarray:

@@ -31,7 +31,7 @@ from .._errors import RpoplanError
 from .._units import LENGTH_UNITS
 # The linear model's validity limits live with the model (the scenario layer checks them too).
 from ..dynamics import DOWNRANGE_LIMIT, LINEAR_LIMIT, LINEAR_WARN
-from ._approach import horizon_end
+from ..scenario import horizon_end
 
 __all__ = [
     "LINEAR_LIMIT",

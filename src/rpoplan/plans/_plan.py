@@ -10,8 +10,7 @@ import numpy as np
 from .._arrays import sorted_unique
 from .._lazy import remember_last
 from ..assembly import LinearSystem
-from ..scenario import ANGLE_KEYS, Scenario, constraint_unit, wrap_angle
-from ._approach import horizon_end
+from ..scenario import ANGLE_KEYS, Scenario, constraint_unit, horizon_end, wrap_angle
 from ._check import check_states
 from ._info import Deferred, LazyField, PlanInfo, resolve_lazy
 from ..dynamics import constraint_states, propagate

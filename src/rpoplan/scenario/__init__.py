@@ -22,6 +22,7 @@ from ._objects import (
     constraint_unit,
     elevation_of,
     elevation_row,
+    horizon_end,
     time_label,
     wrap_angle,
 )
@@ -46,6 +47,6 @@ __all__ = [
     "ACCEL_KEYS", "ANGLE_KEYS", "AXES", "Burn", "CONSTRAINT_KEYS", "Constraint", "Dispersion", "EXTENSION_TABLES",
     "GlideslopeProblem", "KeepOutZone", "MAX_HORIZON_REVS", "SafetySpec", "parse_keep_out", "parse_safety", "GridSpec", "MAX_GRID_COUNT", "MAX_PATH_SAMPLES", "MAX_SCENARIO_BYTES",
     "PathConstraint", "STATE_KEYS", "Scenario", "Target", "bundled_problems_dir", "constraint_unit", "elevation_of",
-    "elevation_row", "load_scenario", "parse_dispersion", "parse_glideslope", "parse_grid", "parse_path", "read_toml",
+    "elevation_row", "horizon_end", "load_scenario", "parse_dispersion", "parse_glideslope", "parse_grid", "parse_path", "read_toml",
     "time_label", "wrap_angle",
 ]

@@ -36,6 +36,7 @@ __all__ = [
     "elevation_row",
     "elevation_of",
     "wrap_angle",
+    "horizon_end",
 ]
 
 AXES = ("x", "y", "z")
@@ -577,3 +578,18 @@ class Scenario(_Picklable):
 
 
 _SCENARIO_FIELDS = tuple(f.name for f in dataclasses.fields(Scenario))
+
+
+def horizon_end(scenario) -> float:
+    """The end of a scenario's horizon: its last burn or constraint epoch, where a plan's trajectory and checks end.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    float
+        The epoch, s (at least t0).
+    """
+    return float(max([scenario.t0] + [b.time for b in scenario.burns] + [c.time for c in scenario.constraints]))
