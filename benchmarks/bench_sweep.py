@@ -309,6 +309,10 @@ def main() -> None:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "sweep.md"))
     args = ap.parse_args()
     rows: list[tuple] = []
+    # The whole-process timings first: after the 1.85 GB save and the Dask cluster, the host is still
+    # writing back and tearing down, which showed as 1.2× slower processes.
+    cli_rows: list[tuple] = []
+    bench_cli(cli_rows)
     bench_matmul(rows, args.matmul_samples)
     bench_exact_sweep(rows, args.big)
     bench_save(rows, args.save_samples)
@@ -316,7 +320,7 @@ def main() -> None:
     local = bench_workers(rows, args.exact_samples, args.convex_samples)
     if not args.skip_dask:
         bench_dask(rows, args.exact_samples, args.convex_samples, local)
-    bench_cli(rows)
+    rows += cli_rows
     bench_approach(rows)
 
     import cvxpy
