@@ -22,7 +22,6 @@ import rpoplan
 from rpoplan import NotSquareError, PlanCheckError, Scenario, UncontrollableError
 from rpoplan._units import LENGTH_UNITS
 
-from conftest import PROBLEMS
 
 T = 5430.0
 W = 2 * math.pi / T

@@ -18,8 +18,7 @@ from scipy import special, stats
 import rpoplan
 from rpoplan import ScenarioError
 from rpoplan.cli import main
-from rpoplan.lincov import LinCovWarning, NormDistribution, linear_covariance
-from rpoplan.scenario import Dispersion
+from rpoplan.lincov import NormDistribution, linear_covariance
 from rpoplan.scenario._error_models import parse_execution, parse_navigation
 from rpoplan.sweep import BLOCK, compare_linear, sweep
 from rpoplan.sweep._compare_linear import compare_results

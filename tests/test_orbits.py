@@ -3,7 +3,6 @@ and a plan from two orbits flown in the truth model from the inertial states."""
 
 from __future__ import annotations
 
-import copy
 import datetime as dt
 import json
 import math

@@ -77,7 +77,6 @@ def test_closest_approach_is_in_every_plan_output():
 import dataclasses
 import tomllib
 
-from rpoplan.safety import check_keep_out
 
 KEEP_OUT = PROBLEMS / "safety-keep-out-ellipsoid.toml"
 ABORT = PROBLEMS / "safety-passive-abort.toml"
