@@ -56,8 +56,7 @@ def _check_bounds(theta, omega, r0, rf, rdotf, offset_z):
                 field="rdotf",
             )
         return th, w, 0.0, 0.0
-    m = math.sqrt(3.0) * abs(s) * w
-    c3 = -offset_z / s
+    m, c3 = _line_constants(s, w, offset_z)
     if rdotf > 0.0:
         raise ScenarioError(
             f"the final range rate must be closing or zero (rdotf ≤ 0), got {rdotf!r}", field="rdotf"
@@ -77,19 +76,42 @@ def _check_bounds(theta, omega, r0, rf, rdotf, offset_z):
     return th, w, m, c3
 
 
-def _tf_analytic(m: float, R0: float, Rf: float, rdotf: float) -> float:
-    """Eq. (22) for shifted ranges R = r − c₃ (exact also with an offset)."""
+def _line_constants(s: float, w: float, offset_z: float) -> tuple[float, float]:
+    """(m, c₃) of eqs. (13) and (16) for sin θ = s: m = √3 |s| ω, c₃ = −offset_z / s; (0, 0) on the V-bar."""
+    if s == 0.0:
+        return 0.0, 0.0
+    return math.sqrt(3.0) * abs(s) * w, -offset_z / s
+
+
+#: (acosh, asinh, log) for one range (floats) or many (arrays): the formulas below are written once for both.
+_SCALAR = (math.acosh, math.asinh, math.log)
+_ARRAY = (np.arccosh, np.arcsinh, np.log)
+
+
+def _tf_analytic(m: float, R0, Rf: float, rdotf: float, fns=_SCALAR):
+    """Eq. (22) for shifted ranges R = r − c₃ (exact also with an offset), m > 0.
+
+    ``R0`` is a float (``fns`` :data:`_SCALAR`) or an array of initial ranges (:data:`_ARRAY`): the branch
+    depends only on R_f and ṙ_f, common to all.
+    """
+    acosh, asinh, log = fns
     if rdotf == 0.0:
-        return math.acosh(R0 / Rf) / m
+        return acosh(R0 / Rf) / m
     k = m * Rf / rdotf  # ≤ 0: rdotf < 0, Rf ≥ 0
     if abs(k) < 1.0:
         phi = math.atanh(-k)
-        return (math.asinh(-m * R0 * math.cosh(phi) / rdotf) - phi) / m
+        return (asinh(-m * R0 * math.cosh(phi) / rdotf) - phi) / m
     if abs(k) > 1.0:
         phi = math.atanh(-rdotf / (m * Rf))  # the text has −ṙ_f/(m ṙ_f): typo
-        return (math.acosh(-m * R0 * math.sinh(phi) / rdotf) - phi) / m
+        return (acosh(-m * R0 * math.sinh(phi) / rdotf) - phi) / m
     # |m r_f / ṙ_f| = 1, between the cases of eq. (22): R_f e^{m t_f} = R₀.
-    return math.log(R0 / Rf) / m
+    return log(R0 / Rf) / m
+
+
+def _rdot0(m: float, R0, rdotf: float, tf, cosh, sinh):
+    """The initial rate of the reference, eq. (20) (rather than 19: no cancellation when ṙ_f = 0 and for short
+    arcs), for floats (``math``'s cosh and sinh) or arrays (numpy's)."""
+    return (rdotf - m * R0 * sinh(m * tf)) / cosh(m * tf)
 
 
 def _tf_newton(m, R0, Rf, rdotf, guess=None, tol=1e-13, maxiter=60) -> float:
@@ -278,9 +300,7 @@ def rpop_reference(theta, omega, r0, rf, rdotf, *, offset_z=0.0, method="analyti
     if m == 0.0:
         return RpopReference(th, w, float(r0), float(rdotf), float(rf), float(rdotf), tf, 0.0, 0.0, 0.0, 0.0, float(offset_z))
     c1 = r0 - c3
-    ch, sh = math.cosh(m * tf), math.sinh(m * tf)
-    # Eq. (20) (rather than 19): no cancellation when ṙ_f = 0 and for short arcs.
-    rdot0 = (rdotf - m * c1 * sh) / ch
+    rdot0 = _rdot0(m, c1, rdotf, tf, math.cosh, math.sinh)
     return RpopReference(th, w, float(r0), rdot0, float(rf), float(rdotf), tf, m, c1, rdot0 / m, c3, float(offset_z))
 
 
@@ -332,22 +352,6 @@ def rpop_impulse(theta, omega, state, rf, rdotf, interval, *, offset=(0.0, 0.0),
     return v_plus - x[2:], ref.duration
 
 
-def _tf_many(m: float, R0: np.ndarray, Rf: float, rdotf: float) -> np.ndarray:
-    """Eq. (22) for an array of shifted initial ranges (the branch depends only on R_f and ṙ_f, common to all)."""
-    if m == 0.0:
-        return (Rf - R0) / rdotf
-    if rdotf == 0.0:
-        return np.arccosh(R0 / Rf) / m
-    k = m * Rf / rdotf
-    if abs(k) < 1.0:
-        phi = math.atanh(-k)
-        return (np.arcsinh(-m * R0 * math.cosh(phi) / rdotf) - phi) / m
-    if abs(k) > 1.0:
-        phi = math.atanh(-rdotf / (m * Rf))
-        return (np.arccosh(-m * R0 * math.sinh(phi) / rdotf) - phi) / m
-    return np.log(R0 / Rf) / m
-
-
 def rpop_impulses(theta, omega, states, rf, rdotf, interval, *, offset=(0.0, 0.0), stm=None):
     """The RPOP burn of :func:`rpop_impulse` for many vehicles at once (the same formulas on arrays).
 
@@ -383,19 +387,17 @@ def rpop_impulses(theta, omega, states, rf, rdotf, interval, *, offset=(0.0, 0.0
     e_r = radial_unit(th)
     off = np.asarray(offset, dtype=float)
     r_now = (x[:, :2] - off) @ e_r
-    if s == 0.0:
-        m, c3 = 0.0, 0.0
-    else:
-        m, c3 = math.sqrt(3.0) * abs(s) * w, -off[1] / s
+    m, c3 = _line_constants(s, w, off[1])
     R0, Rf = r_now - c3, rf - c3
-    tf = _tf_many(m, R0, Rf, rdotf)
-    dt = np.minimum(interval, tf)
-    if m == 0.0:
+    if m == 0.0:  # V-bar: eq. (24)
+        tf = (Rf - R0) / rdotf
+        dt = np.minimum(interval, tf)
         rng = r_now + rdotf * dt
     else:
-        mt = m * tf
-        rdot0 = (rdotf - m * R0 * np.sinh(mt)) / np.cosh(mt)
-        rng = R0 * np.cosh(m * dt) + rdot0 / m * np.sinh(m * dt) + c3
+        tf = _tf_analytic(m, R0, Rf, rdotf, _ARRAY)
+        dt = np.minimum(interval, tf)
+        rdot0 = _rdot0(m, R0, rdotf, tf, np.cosh, np.sinh)
+        rng = R0 * np.cosh(m * dt) + rdot0 / m * np.sinh(m * dt) + c3  # eq. (12) with c₁ = R₀, c₂ = ṙ₀/m
     idx = [0, 2, 3, 5]
     if stm is not None and np.all(dt == interval):
         C = np.broadcast_to(stm, (x.shape[0], 4, 4))
