@@ -22,7 +22,7 @@ LinCovWarning
 Imports numpy only.
 """
 
-from ._covariance import linear_covariance, propagate, psd_factor
+from ._covariance import linear_covariance, propagate_factors, psd_factor
 from ._magnitudes import BUDGET_LEVEL, LEVELS, MagnitudeStats
 from ._plan import GuidedPlan, Stage, guided_plan
 from ._quadform import NormDistribution
@@ -30,5 +30,5 @@ from ._result import BudgetRow, LinCovResult, LinCovWarning
 
 __all__ = [
     "BUDGET_LEVEL", "BudgetRow", "GuidedPlan", "LEVELS", "LinCovResult", "LinCovWarning", "MagnitudeStats",
-    "NormDistribution", "Stage", "guided_plan", "linear_covariance", "propagate", "psd_factor",
+    "NormDistribution", "Stage", "guided_plan", "linear_covariance", "propagate_factors", "psd_factor",
 ]

@@ -43,7 +43,7 @@ from ..assembly import MAX_CONDITION
 from ._plan import GuidedPlan, guided_plan
 from ._result import LinCovResult
 
-__all__ = ["linear_covariance", "propagate", "psd_factor"]
+__all__ = ["linear_covariance", "propagate_factors", "psd_factor"]
 
 
 def psd_factor(Q: np.ndarray) -> np.ndarray:
@@ -71,7 +71,7 @@ def _exec_factor(Q: np.ndarray) -> np.ndarray:
         return psd_factor(Q)
 
 
-def propagate(plan: GuidedPlan, P0_factor: np.ndarray) -> dict:
+def propagate_factors(plan: GuidedPlan, P0_factor: np.ndarray) -> dict:
     """The factor recursion of the module docstring.
 
     Parameters
@@ -204,7 +204,7 @@ def linear_covariance(scenario, dispersion=None, *, guidance: str | None = None,
     disp = resolve_dispersion(scenario, dispersion)
     check_reach(disp, scenario)
     plan = guided_plan(scenario, disp, guidance=guidance, max_condition=max_condition)
-    fac = propagate(plan, np.asarray(disp.factor, dtype=float))
+    fac = propagate_factors(plan, np.asarray(disp.factor, dtype=float))
     res = LinCovResult.from_factors(plan, disp, fac)
     # The true state's 3σ must stay where the linear model holds at every burn, as the initial one must:
     # checked at once on the largest 1σ of each axis over the events, then the event is named.

@@ -130,7 +130,7 @@ class LinCovResult:
 
     @classmethod
     def from_factors(cls, plan, dispersion, fac: dict) -> LinCovResult:
-        """Assemble the result from :func:`rpoplan.lincov._covariance.propagate`'s factors.
+        """Assemble the result from :func:`rpoplan.lincov.propagate_factors`'s factors.
 
         Parameters
         ----------
@@ -139,7 +139,7 @@ class LinCovResult:
         dispersion : Dispersion
             The initial-state dispersion and error models.
         fac : dict
-            The square-root factors and means that ``propagate`` returns.
+            The square-root factors and means that ``propagate_factors`` returns.
 
         Returns
         -------
