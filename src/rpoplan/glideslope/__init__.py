@@ -53,7 +53,6 @@ _EXPORTS = {
     "stm_expm": "._stm",
     "stm_rbar": "._stm",
     "stm_vbar": "._stm",
-    "QP_SOLVERS": "._qp",
     "QPResult": "._qp",
     "build_qp": "._qp",
     "check_convergence": "._qp",
@@ -86,7 +85,7 @@ if TYPE_CHECKING:  # pragma: no cover
         stm_rbar,
         stm_vbar,
     )
-    from ._qp import QP_SOLVERS, QPResult, build_qp, check_convergence, predicted_error, solve_qp
+    from ._qp import QPResult, build_qp, check_convergence, predicted_error, solve_qp
     from ._qp_model import ModelQPResult, solve_qp_model
     from ._rpop import RpopReference, rpop_impulse, rpop_impulses, rpop_reference, rpop_transfer_time
     from ..scenario._glideslope import GlideslopeProblem, parse_glideslope
@@ -122,7 +121,6 @@ __all__ = [
     "OptimalLaw",
     "OptimalSolution",
     "optimal_solution",
-    "QP_SOLVERS",
     "QPResult",
     "build_qp",
     "solve_qp",

@@ -41,11 +41,7 @@ from ._geometry import check_theta
 from ._modal import quadrature_nodes
 from ._optimal import OptimalLaw, _check_span, optimal_solution
 
-__all__ = ["QP_SOLVERS", "QP_MAX_STEPS", "QPResult", "build_qp", "solve_qp", "predicted_error", "check_convergence"]
-
-#: Back-ends: qpsolvers' Clarabel and OSQP, and cvxpy (with its Clarabel), each with settings tighter
-#: than the discretisation error (the registry's :data:`~rpoplan.backends.ACCURATE_QP_OPTIONS`).
-QP_SOLVERS = ACCURATE_QP_SOLVERS
+__all__ = ["QP_MAX_STEPS", "QPResult", "build_qp", "solve_qp", "predicted_error", "check_convergence"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 
@@ -413,8 +409,9 @@ def solve_qp(
 def _solver_name(solver) -> str:
     """The back-end name in lower case, or SolverNotFound (names are case-insensitive)."""
     name = str(solver).lower()
-    if name not in QP_SOLVERS:
-        raise SolverNotFound(str(solver), QP_SOLVERS, "back-end names are case-insensitive: clarabel, osqp or cvxpy")
+    if name not in ACCURATE_QP_SOLVERS:  # qpsolvers' Clarabel and OSQP, and cvxpy, at settings tighter than the discretisation
+        raise SolverNotFound(str(solver), ACCURATE_QP_SOLVERS,
+                             "back-end names are case-insensitive: " + ", ".join(ACCURATE_QP_SOLVERS))
     return name
 
 
