@@ -2,8 +2,9 @@
 
 :func:`real` and :func:`whole` hold the one test of what is a number (a bool is not, numpy
 scalars are); :func:`number` and :func:`positive` raise :class:`rpoplan.ScenarioError` naming the
-field, the value (with its type) and the fix.  A check whose message says more (bounds, the
-fix of one parameter) keeps its message and asks :func:`real` or :func:`whole`.
+field, the value (with its type) and the fix; :func:`real_in` and :func:`whole_at_least` check a
+range and name it.  A check whose message says more (the fix of one parameter) keeps its message
+and asks :func:`real`, :func:`whole` or :func:`finite_positive`.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from ._errors import ScenarioError
 
-__all__ = ["type_name", "real", "whole", "number", "positive"]
+__all__ = ["type_name", "real", "whole", "finite_positive", "number", "positive", "real_in", "whole_at_least"]
 
 
 def type_name(v: Any) -> str:
@@ -61,6 +62,21 @@ def whole(v: Any) -> int | None:
     return int(v)
 
 
+def finite_positive(v: Any) -> float | None:
+    """``v`` as a float if it is a finite real number > 0, else None (for a check with its own message).
+
+    Parameters
+    ----------
+    v : object
+
+    Returns
+    -------
+    x : float or None
+    """
+    x = real(v)
+    return x if x is not None and math.isfinite(x) and x > 0.0 else None
+
+
 def number(v: Any, field: str) -> float:
     """A finite real number as a float, else a ScenarioError naming the field.
 
@@ -103,3 +119,50 @@ def positive(v: Any, field: str, unit: str) -> float:
     if x <= 0.0:
         raise ScenarioError(f"must be > 0 {unit}, got {x!r}", field=field)
     return x
+
+
+def real_in(v: Any, field: str, lo: float, hi: float, *, lo_open: bool = False, fix: str = "") -> float:
+    """A finite real number in [lo, hi] (or (lo, hi]), else a ScenarioError naming the field and the range.
+
+    Parameters
+    ----------
+    v : object
+    field : str
+        The field, named in the error and its message.
+    lo, hi : float
+        The bounds; ``hi`` may be inf (the number must still be finite).
+    lo_open : bool, optional
+        Exclude ``lo`` itself.
+    fix : str, optional
+        Appended to the message (the fix, starting with its separator).
+
+    Returns
+    -------
+    x : float
+    """
+    x = real(v)
+    if x is None or not (math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi):
+        lo_s = f"> {lo:g}" if lo_open else f"≥ {lo:g}"
+        hi_s = "finite" if hi == math.inf else f"≤ {hi:g}"
+        raise ScenarioError(f"{field} must be a number {lo_s} and {hi_s}, got {v!r}{fix}", field=field)
+    return x
+
+
+def whole_at_least(v: Any, field: str, minimum: int) -> int:
+    """An integer ≥ ``minimum`` (not a bool), else a ScenarioError naming the field and the minimum.
+
+    Parameters
+    ----------
+    v : object
+    field : str
+        The field, named in the error and its message.
+    minimum : int
+
+    Returns
+    -------
+    n : int
+    """
+    n = whole(v)
+    if n is None or n < minimum:
+        raise ScenarioError(f"{field} must be a whole number ≥ {minimum}, got {v!r}", field=field)
+    return n

@@ -20,7 +20,7 @@ import numpy as np
 from .._errors import ScenarioError, SolverError
 from .._methods import METHODS, check_method
 from .._progress import make_progress
-from .._validate import real, whole
+from .._validate import real_in, whole_at_least
 from ..scenario import Scenario, load_scenario
 from ._budget import DEFAULT_MAX_FAILURE_RATE, DEFAULT_TIME_LIMIT, check_disk, check_memory, check_time, fmt_duration
 from ..scenario._dispersion import BLOCK, Dispersion, check_reach, resolve_dispersion
@@ -152,20 +152,9 @@ class _Accumulator:
 
 
 # --------------------------------------------------------------------------- checks
-def _check_int(v, name: str, minimum: int) -> int:
-    n = whole(v)
-    if n is None or n < minimum:
-        raise ScenarioError(f"{name} must be a whole number ≥ {minimum}, got {v!r}", field=name)
-    return n
-
-
-def _check_real(v, name: str, lo: float, hi: float, *, lo_open: bool = False, fix: str = "") -> float:
-    x = real(v)
-    if x is None or not (math.isfinite(x) and (x > lo if lo_open else x >= lo) and x <= hi):
-        lo_s = f"> {lo:g}" if lo_open else f"≥ {lo:g}"
-        hi_s = "finite" if hi == math.inf else f"≤ {hi:g}"
-        raise ScenarioError(f"{name} must be a number {lo_s} and {hi_s}, got {v!r}{fix}", field=name)
-    return x
+# The sweep's option checks are the shared range checks (their messages name the option).
+_check_int = whole_at_least
+_check_real = real_in
 
 
 # --------------------------------------------------------------------------- specs
