@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._errors import ScenarioError
-from .._validate import real
+from .._validate import finite_positive
 from ._geometry import VBAR_SIN, check_theta, line_trig
 from ._modal import MIN_SPAN, SHORT_SPAN, ModalArc, Modes, quadrature_nodes
 
@@ -38,8 +38,8 @@ __all__ = ["OptimalLaw", "OptimalSolution", "optimal_solution", "BOUNDARY_TOL"]
 
 def _check_span(omega: float, dt, field: str) -> float:
     """Δt as a float, or a ScenarioError if it is not finite or ωΔt < :data:`MIN_SPAN`."""
-    x = real(dt)
-    if x is None or not (math.isfinite(x) and x > 0.0):
+    x = finite_positive(dt)
+    if x is None:
         raise ScenarioError(f"{field.replace('_', ' ')} must be finite and > 0 s, got {dt!r}", field=field)
     if omega * x < MIN_SPAN:
         raise ScenarioError(

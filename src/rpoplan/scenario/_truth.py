@@ -16,7 +16,6 @@ is built).  ``rpoplan verify --truth`` overrides the terms.  See docs/perturbati
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -67,7 +66,7 @@ def parse_truth(raw: Any, *, field: str = "truth") -> TruthSettings:
     for k in _BALLISTIC:
         if k in d:
             v = number(d[k], f"{field}.{k}")
-            if not (math.isfinite(v) and v > 0):
+            if not v > 0:
                 raise ScenarioError(f"{k} must be a finite number > 0 kg/m² (m/(C_D A)), got {v!r}",
                                     field=f"{field}.{k}")
             b[k] = v

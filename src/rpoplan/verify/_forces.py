@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import ScenarioError
+from .._validate import finite_positive
 from .._units import R_EARTH
 from ..dynamics._gravity import OMEGA_EARTH, R_GRAVITY, TRUTH_TERMS, ZONAL, density
 
@@ -88,7 +89,7 @@ class Perturbations:
         if "drag" in terms:
             for who in ("target", "chaser"):
                 b = getattr(self, f"{who}_ballistic")
-                if b is None or not (math.isfinite(b) and b > 0):
+                if finite_positive(b) is None:
                     raise ScenarioError(
                         f"drag needs the {who}'s ballistic coefficient m/(C_D A) > 0 in kg/m², got {b!r}; give"
                         f" [truth] {who}_ballistic_coefficient", field=f"truth.{who}_ballistic_coefficient")

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..assembly import MAX_CONDITION, physical_condition
 from .._errors import ConvergenceError, ScenarioError
-from .._validate import real, whole
+from .._validate import finite_positive, whole
 from ..plans import Plan, make_plan
 from .._units import LENGTH_UNITS
 from ._truth import TruthModel
@@ -124,8 +124,8 @@ class IterationResult:
 
 
 def _check_options(tol, max_iter, jacobian):
-    x = real(tol)
-    if x is None or not (math.isfinite(x) and x > 0):
+    x = finite_positive(tol)
+    if x is None:
         raise ScenarioError(f"tol must be a finite number > 0 (length unit, per second), got {tol!r}", field="tol")
     n = whole(max_iter)
     if n is None or n < 1:
@@ -200,8 +200,8 @@ def iterate(
     if not sc.constraints:
         raise ScenarioError("the scenario has no constraints to iterate on", field="constraint")
     tols = row_tolerances(sc, tol)
-    h = (1e-3 / LENGTH_UNITS[sc.length_unit]) if fd_step is None else real(fd_step)
-    if h is None or not (math.isfinite(h) and h > 0):
+    h = (1e-3 / LENGTH_UNITS[sc.length_unit]) if fd_step is None else finite_positive(fd_step)
+    if h is None:
         raise ScenarioError(f"fd_step must be a finite number > 0, got {fd_step!r}", field="fd_step")
 
     def residual(dv: np.ndarray) -> np.ndarray:
