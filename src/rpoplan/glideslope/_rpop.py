@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._errors import ConvergenceError, ScenarioError
-from ..scenario._validate import number
+from .._validate import number
 from ._geometry import check_theta, line_trig, radial_unit, required_transversal_accel
 
 __all__ = ["RpopReference", "rpop_reference", "rpop_transfer_time", "rpop_impulse", "rpop_impulses"]

@@ -94,7 +94,7 @@ from ..dynamics import check_eccentricity
 from ..orbits._frames import RELATIVE_FRAMES, check_relative_frame
 from ..orbits._frames import _basis_to_lvc, _dot, _lvc_to_basis, _omega_cross, _spherical_axes
 from ..dynamics._kepler import eccentric_from_mean, mean_from_true, true_from_eccentric
-from ..scenario._validate import positive
+from .._validate import number, positive
 from .._units import BODIES, MU_EARTH, R_EARTH, radius_from_mean_motion
 
 __all__ = [
@@ -152,9 +152,7 @@ class CircularOrbit:
         r = positive(self.radius, "target.radius", "m")
         mu = positive(self.mu, "target.mu", "m^3/s^2")
         rb = positive(self.body_radius, "target.body_radius", "m")
-        ep = float(self.epoch)
-        if not math.isfinite(ep):
-            raise ScenarioError(f"epoch must be finite, got {ep!r}", field="target.epoch")
+        ep = number(self.epoch, "target.epoch")
         if r <= rb:
             raise ScenarioError(
                 f"the target orbit (radius {r / 1000:.1f} km) lies inside the body (radius {rb / 1000:.1f} km);"
@@ -277,10 +275,7 @@ class KeplerOrbit:
         mu = positive(self.mu, "target.mu", "m^3/s^2")
         rb = positive(self.body_radius, "target.body_radius", "m")
         for k in ("epoch", "theta0"):
-            v = float(getattr(self, k))
-            if not math.isfinite(v):
-                raise ScenarioError(f"{k} must be finite, got {v!r}", field=f"target.{k}")
-            object.__setattr__(self, k, v)
+            object.__setattr__(self, k, number(getattr(self, k), f"target.{k}"))
         if a * (1.0 - e) <= rb:
             raise ScenarioError(
                 f"the target orbit's perigee (radius {a * (1.0 - e) / 1000:.1f} km) lies inside the body (radius"
