@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .._errors import ScenarioError, suggest
+from .._errors import ScenarioError
 from .._validate import type_name, whole
 from ._error_models import (
     DEFAULT_GUIDANCE,
@@ -40,7 +40,7 @@ from ._error_models import (
     parse_execution,
     parse_navigation,
 )
-from ._validate import number as _num
+from ._validate import keys, number as _num
 
 __all__ = ["BLOCK", "DEFAULT_SEED", "MAX_SAMPLES", "REACH_SIGMAS", "Dispersion", "block_normals", "check_reach",
            "error_normals", "parse_dispersion", "resolve_dispersion", "sample_range"]
@@ -646,13 +646,7 @@ def parse_dispersion(raw: Mapping[str, Any], *, length_unit: str, field: str = "
         non-positive-semidefinite covariance, a bad seed, sample count,
         guidance mode or error model; the message names the field and the fix.
     """
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"expected a table, got {raw!r} ({type(raw).__name__})", field=field)
-    for k in raw:
-        if k not in _KEYS:
-            raise ScenarioError(
-                f"unknown key {k!r}{suggest(k, _KEYS)}; valid keys: {', '.join(_KEYS)}", field=f"{field}.{k}"
-            )
+    keys(raw, _KEYS, field)
     present = [k for k in ("sigma", "covariance") if k in raw]
     errors = [k for k in ("navigation", "execution") if k in raw]
     if len(present) > 1 or (not present and not errors):

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .._errors import ScenarioError, suggest
-from ._validate import number as _num
+from ._validate import check_keys, keys, number as _num, table
 
 __all__ = [
     "DEFAULT_GUIDANCE",
@@ -454,16 +454,8 @@ def _burn_tables(raw: Mapping[str, Any], field: str, events: Mapping[str, float]
             known = ", ".join(events) if events else "none: the scenario has no burns"
             raise ScenarioError(f"unknown burn {name!r}{suggest(name, list(events))}; burns: {known}",
                                 field=f"{field}.burns.{name}")
-        if not isinstance(sub, Mapping):
-            raise ScenarioError(f"expected a table, got {sub!r} ({type(sub).__name__})", field=f"{field}.burns.{name}")
+        table(sub, f"{field}.burns.{name}")
     return burns
-
-
-def _check_keys(raw: Mapping[str, Any], allowed, field: str) -> None:
-    for k in raw:
-        if k not in allowed:
-            raise ScenarioError(f"unknown key {k!r}{suggest(k, allowed)}; valid keys: {', '.join(allowed)}",
-                                field=f"{field}.{k}")
 
 
 def _nav_spec(raw: Mapping[str, Any], field: str, length_unit: str) -> NavigationSpec:
@@ -550,16 +542,14 @@ def parse_navigation(raw: Any, *, length_unit: str, field: str = "dispersion.nav
         Unknown key or burn, both or none of the forms, a negative 1σ, a
         non-symmetric or non-positive-semidefinite covariance.
     """
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"expected a table, got {raw!r} ({type(raw).__name__})", field=field)
-    _check_keys(raw, (*_NAV_KEYS, "burns"), field)
+    keys(raw, (*_NAV_KEYS, "burns"), field)
     burns = _burn_tables(raw, field, events or {})
     own = {k: v for k, v in raw.items() if k != "burns"}
     default = _nav_spec(own, field, length_unit) if own else None
     per = []
     for name, sub in burns.items():
         f = f"{field}.burns.{name}"
-        _check_keys(sub, _NAV_KEYS, f)
+        check_keys(sub, _NAV_KEYS, f)
         per.append((name, _nav_spec(sub, f, length_unit)))
     return NavigationError(default=default, burns=tuple(per))
 
@@ -626,15 +616,13 @@ def parse_execution(raw: Any, *, length_unit: str, field: str = "dispersion.exec
         Unknown key or burn, a negative 1σ, a proportional error ≥ 0.5 or a
         pointing error beyond 10°.
     """
-    if not isinstance(raw, Mapping):
-        raise ScenarioError(f"expected a table, got {raw!r} ({type(raw).__name__})", field=field)
-    _check_keys(raw, (*_GATES_KEYS, "burns"), field)
+    keys(raw, (*_GATES_KEYS, "burns"), field)
     burns = _burn_tables(raw, field, events or {})
     base = _gates_values(raw, field, length_unit)
     default = GatesSpec(**base)
     per = []
     for name, sub in burns.items():
         f = f"{field}.burns.{name}"
-        _check_keys(sub, _GATES_KEYS, f)
+        check_keys(sub, _GATES_KEYS, f)
         per.append((name, GatesSpec(**{**base, **_gates_values(sub, f, length_unit)})))
     return ExecutionError(default=default, burns=tuple(per))

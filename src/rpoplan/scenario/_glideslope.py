@@ -23,18 +23,19 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .._errors import ScenarioError, suggest
-from .._validate import real, whole
-from ._validate import number as _num, positive
+from .._errors import ScenarioError
+from .._validate import finite_positive, number as _num, positive, real, whole
+from ._validate import check_keys, table
 from .._units import LENGTH_UNITS, from_metres, to_metres
 
 __all__ = ["GlideslopeProblem", "parse_glideslope", "GLIDESLOPE_KEYS", "MAX_GUIDANCE_CALLS", "MAX_SIMULATED_CALLS",
            "guidance_calls"]
 
-#: Most guidance calls the CW impulsive RPOP budget flies (~30 µs each: 30 s at the limit).
+#: Most guidance calls the CW impulsive RPOP budget flies: each is a closed-form step, and the limit
+#: keeps a budget's run time bounded.
 MAX_GUIDANCE_CALLS = 1_000_000
-#: Most guidance calls a closed-loop two-body simulation makes (one ODE solve each, 0.3–0.45 ms:
-#: about a minute per law at the limit).
+#: Most guidance calls a closed-loop two-body simulation makes: each is one ODE solve, far dearer than
+#: a CW step, hence the lower limit.
 MAX_SIMULATED_CALLS = 200_000
 
 
@@ -178,8 +179,7 @@ def _validate(p: GlideslopeProblem, field: str) -> None:
     u = p.length_unit if p.length_unit in LENGTH_UNITS else "m"
     show = lambda v: f"{from_metres(v, u):g} {u}"  # noqa: E731  (values as the user wrote them)
     check_theta(p.theta, field=f"{field}.theta")
-    w = real(p.omega)
-    if w is None or not (math.isfinite(w) and w > 0):
+    if finite_positive(p.omega) is None:
         raise ScenarioError(f"mean motion must be finite and > 0 rad/s, got {p.omega!r}", field="target")
     for k in ("r0", "rdot0", "rf", "rdotf"):
         _num(getattr(p, k), f"{field}.{k}")
@@ -291,22 +291,13 @@ def parse_glideslope(raw, *, length_unit: str, omega: float, model=None, t0: flo
         Unknown or missing keys, both/neither of ``theta_deg``/``theta``, values
         out of range.  The field is named ``{field}.<key>``.
     """
-    if not isinstance(raw, dict):
-        raise ScenarioError(f"expected a table, got {type(raw).__name__}", field=field)
+    table(raw, field)
     if model is not None and model.name not in ("cw", "yamanaka-ankersen"):
         # The laws are CW results and the figures draw them: a J2 model would be reported but not used.
         raise ScenarioError(
             f"a [glideslope] approach is solved with Clohessy–Wiltshire (or Yamanaka–Ankersen) dynamics, not"
             f" {model.name!r}; use dynamics = \"cw\" (or leave it out) for the glideslope", field="target.dynamics")
-    for k in raw:
-        if k not in GLIDESLOPE_KEYS:
-            raise ScenarioError(
-                f"unknown key {k!r}{suggest(k, GLIDESLOPE_KEYS)}; valid keys: {', '.join(GLIDESLOPE_KEYS)}",
-                field=f"{field}.{k}",
-            )
-    for k in _REQUIRED:
-        if k not in raw:
-            raise ScenarioError(f"missing required key {k!r}", field=f"{field}.{k}")
+    check_keys(raw, GLIDESLOPE_KEYS, field, _REQUIRED)
     if ("theta_deg" in raw) == ("theta" in raw):
         raise ScenarioError(
             "give exactly one of theta_deg (degrees) or theta (radians) for the approach angle",
