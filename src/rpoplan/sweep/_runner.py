@@ -151,12 +151,6 @@ class _Accumulator:
         return self.merger.result()
 
 
-# --------------------------------------------------------------------------- checks
-# The sweep's option checks are the shared range checks (their messages name the option).
-_check_int = whole_at_least
-_check_real = real_in
-
-
 # --------------------------------------------------------------------------- specs
 def _exact_spec(scenario, disp, n, keep_values, keep_comps, max_condition):
     from ..exact import precompute_gains, solve_exact
@@ -340,9 +334,9 @@ def sweep(
         from ._save import check_save_path  # (zipfile, tempfile: only when saving)
 
         paths = check_save_path(save)
-    time_limit = _check_real(time_limit, "time_limit", 0.0, math.inf, lo_open=True,
+    time_limit = real_in(time_limit, "time_limit", 0.0, math.inf, lo_open=True,
                              fix=" (seconds; every sweep has a budget)")
-    max_failure_rate = _check_real(max_failure_rate, "max_failure_rate", 0.0, 1.0,
+    max_failure_rate = real_in(max_failure_rate, "max_failure_rate", 0.0, 1.0,
                                    fix=" (the fraction of failed samples accepted, e.g. 0.01)")
     if isinstance(dask, str):
         from ._dask import check_address
@@ -359,7 +353,7 @@ def sweep(
             field="samples",
         )
     n = disp.samples
-    workers = _check_int(workers, "workers", 1)
+    workers = whole_at_least(workers, "workers", 1)
     kind = "exact" if method == "exact" else "convex"
     guided = disp.has_errors or bool(output_moments)
     if guided and kind != "exact":
@@ -367,8 +361,8 @@ def sweep(
             f"navigation and execution errors (and output moments) are flown with the exact method's re-targeting"
             f" only; use method 'exact' (got {method!r}), or drop [dispersion.navigation] and"
             " [dispersion.execution]", field="method")
-    size = DEFAULT_CHUNK[kind] if chunk_size is None else _check_int(chunk_size, "chunk_size", 1)
-    exact_percentile_limit = _check_int(exact_percentile_limit, "exact_percentile_limit", 0)
+    size = DEFAULT_CHUNK[kind] if chunk_size is None else whole_at_least(chunk_size, "chunk_size", 1)
+    exact_percentile_limit = whole_at_least(exact_percentile_limit, "exact_percentile_limit", 0)
     if not isinstance(closest_approach, (bool, np.bool_)):
         raise ScenarioError(f"closest_approach must be True or False, got {closest_approach!r}",
                             field="closest_approach")
