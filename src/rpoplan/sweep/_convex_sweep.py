@@ -118,14 +118,13 @@ def direct_ok(model, solver: str | None) -> bool:
 
     Without a burn-time grid the active-set path's set is every burn whatever
     the previous sample was, so it is one direct Clarabel call on prebuilt data
-    (no cvxpy round trip) and still history-free.
+    (no cvxpy round trip) and still history-free.  The other conditions are the
+    active-set path's own (:func:`rpoplan.convex._resolve.active_set_blocker`,
+    asked after the pilot solve: it also needs a previous solution).
     """
-    return (
-        getattr(model, "grid", None) is None
-        and not getattr(model, "families", ())
-        and (solver is None or solver.upper() == "CLARABEL")
-        and model.method in ("min-fuel", "min-fuel-l1")
-    )
+    from ..convex._resolve import active_set_blocker
+
+    return model.grid is None and active_set_blocker(model, {} if solver is None else {"solver": solver}) is None
 
 
 def run_convex_chunk(spec: ConvexSpec, lo: int, hi: int) -> ChunkResult:
