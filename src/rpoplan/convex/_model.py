@@ -410,7 +410,7 @@ class ConvexModel:
                 self.equality.save_dual_value(nu)  # as a full solve would leave it
         if self.grid is not None:
             info["grid_count"] = self.grid.count
-            if self.method in ("min-fuel", "min-fuel-l1") and "eq_dual" in info and not self.extended_by:
+            if info["objective_kind"] in ("l2", "l1") and "eq_dual" in info and not self.extended_by:
                 ph = self.primer(info["eq_dual"], dv)
                 info["primer"] = ph
                 info["primer_max"] = ph.max_norm

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._methods import CONVEX_METHODS
 from ..assembly import LinearSystem, influence
 from ..plans import active_mask
 from ._grid import grid_burn_mask
@@ -279,7 +280,7 @@ def model_primer(model, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> P
     """
     g = model.grid
     sc = model.system.scenario
-    ord_ = np.inf if model.method == "min-fuel-l1" else 2
+    ord_ = np.inf if CONVEX_METHODS[model.method] == "l1" else 2
     hit = model._primer_basis.get("last")
     # A re-solve keeps the burns and the constraint epochs and rows (s0 and the
     # targets are not in the basis), so the same tuples mean the same basis.

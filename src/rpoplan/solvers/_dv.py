@@ -15,6 +15,7 @@ from ..plans import burn_limit_rows
 from ..plans._inequalities import path_scale
 
 from .._errors import ScenarioError
+from .._methods import CONVEX_METHODS
 from ..scenario import ACCEL_KEYS, AXES, Scenario
 
 from ._formulation import _CONVEX_METHOD, FORMULATION_OF_METHOD, REFERENCE_OPTIONS, CvxpyProblem, Formulation, QPData, Reference
@@ -42,6 +43,7 @@ class DvFormulation(Formulation):
         self.scenario = scenario
         self.name = scenario.name
         self._convex_method = _CONVEX_METHOD[kind]
+        self._objective = CONVEX_METHODS[self._convex_method]  # "l2", "l1" or "energy" (exact: min-energy)
         model = build_model(scenario, self._convex_method)  # checks shape and rank
         self.system = model.system  # grid-expanded
         if kind == "exact-equality" and not self.system.is_square:
@@ -52,7 +54,7 @@ class DvFormulation(Formulation):
                 field="method",
             )
         prob = model.problem
-        if kind == "min-fuel" or not prob.is_qp():
+        if self._objective == "l2" or not prob.is_qp():
             self.problem_class = "SOCP"
         elif prob.is_lp():
             self.problem_class = "LP"
@@ -67,11 +69,11 @@ class DvFormulation(Formulation):
             for a, (lo, hi) in b.bounds.items():
                 self._bounds.append((col[(k, a)], lo, hi, f"{b.name}.{AXES[a]} bounds"))
         self.interfaces = ("cvxpy",)
-        self.strictly_convex = kind in ("exact-equality", "min-energy")  # P = 2I
-        if kind in ("exact-equality", "min-energy") and not self._caps and not self._path:
+        self.strictly_convex = self._objective == "energy"  # P = 2I
+        if self.strictly_convex and not self._caps and not self._path:
             self.interfaces = ("cvxpy", "qpsolvers")
         u = scenario.length_unit
-        self.objective_unit = {"min-fuel": f"{u}/s", "min-fuel-l1": f"{u}/s"}.get(kind, f"({u}/s)^2")
+        self.objective_unit = f"{u}/s" if self._objective in ("l2", "l1") else f"({u}/s)^2"
         self._B = np.asarray(self.system.B)
         self._rhs = np.asarray(self.system.rhs())
         # Path constraints at the epochs the convex model enforces them (every back-end gets the same problem).
@@ -155,9 +157,9 @@ class DvFormulation(Formulation):
     def objective(self, x) -> float:
         """J(dv) in the scenario's units: Σ‖Δv_k‖₂, Σ‖Δv_k‖₁ or Σ‖Δv_k‖₂²."""
         x = np.asarray(x, dtype=float)
-        if self.kind == "min-fuel":
+        if self._objective == "l2":
             return float(np.linalg.norm(self.system.dv_vectors(x), axis=1).sum())
-        if self.kind == "min-fuel-l1":
+        if self._objective == "l1":
             return float(np.abs(x).sum())
         return float(x @ x)
 
