@@ -23,13 +23,13 @@ import numpy as np
 from ..scenario._dispersion import BLOCK, block_normals
 from ._stats import HistogramSketch, block_moments
 
-__all__ = ["MAX_FAILURES", "ChunkResult", "ExactSpec", "magnitudes", "run_exact_chunk"]
+__all__ = ["MAX_FAILURES", "ChunkResult", "ExactSpec", "blocked_matmul", "magnitudes", "run_exact_chunk"]
 
 #: Failed samples listed with their reason (all are counted).
 MAX_FAILURES = 1000
 
-# Columns per matrix product.  OpenBLAS does not thread a (m×6)·(6×2048)
-# product; the whole block's (m×6)·(6×16384) it may, and its threads, contending
+# Columns per matrix product (the exact and guided kernels').  OpenBLAS does not
+# thread a (m×6)·(6×2048) product; the whole block's (m×6)·(6×16384) it may, and its threads, contending
 # with the sweep's own workers for the cores, make the product far slower.
 # The split is fixed within a block, so it never changes a sample's result.
 _SUB = 2048
@@ -224,6 +224,14 @@ class _Workspace:
         self.dev = np.empty((ncol, BLOCK))
 
 
+def blocked_matmul(M: np.ndarray, X: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``M @ X`` into ``out``, column block by column block (see _SUB); returns ``out``."""
+    n = X.shape[1]
+    for i in range(0, n, _SUB):
+        np.matmul(M, X[:, i : i + _SUB], out=out[:, i : i + _SUB])
+    return out
+
+
 def exact_block(spec: ExactSpec, k: int, ws: _Workspace | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Components (m, nk) and magnitudes (n_burns + 1, nk) of block k (views into ``ws`` if given)."""
     ws = ws or _Workspace(spec.K.shape[0], spec.n_burns + 1)
@@ -231,8 +239,7 @@ def exact_block(spec: ExactSpec, k: int, ws: _Workspace | None = None) -> tuple[
     nb = b1 - b0
     z = block_normals(spec.seed, k, ws.z)[:nb]
     compsT = ws.comps[:, :nb]
-    for i in range(0, nb, _SUB):
-        np.matmul(spec.K, z[i : i + _SUB].T, out=compsT[:, i : i + _SUB])
+    blocked_matmul(spec.K, z.T, compsT)
     compsT += spec.c[:, None]
     mags = magnitudes(compsT, spec.col_burn, spec.n_burns, out=ws.mags[:, :nb], tmp=ws.tmp[:nb])
     return compsT, mags

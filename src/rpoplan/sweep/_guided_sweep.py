@@ -40,14 +40,10 @@ import numpy as np
 
 from ..scenario._dispersion import BLOCK, block_normals, error_normals
 from ..scenario._error_models import execute_gates
-from ._exact_sweep import ChunkResult, _Chunk, magnitudes
+from ._exact_sweep import ChunkResult, _Chunk, blocked_matmul, magnitudes
 from ._stats import CoMoments
 
 __all__ = ["GuidedSpec", "guided_block", "guided_spec", "run_guided_chunk"]
-
-# Columns per matrix product: OpenBLAS may thread a (6×6)·(6×16384) product, which on this shared
-# 2-core machine is slower and erratic (see _exact_sweep._SUB).
-_SUB = 2048
 
 
 @dataclass(frozen=True, eq=False)
@@ -203,14 +199,6 @@ class _Workspace:
         self.key = (spec.rows, K, spec.moments, self.u.shape[0])
 
 
-def _matmul(M: np.ndarray, X: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """``M @ X`` column block by column block (see _SUB)."""
-    n = X.shape[1]
-    for i in range(0, n, _SUB):
-        np.matmul(M, X[:, i : i + _SUB], out=out[:, i : i + _SUB])
-    return out
-
-
 def guided_block(spec: GuidedSpec, k: int, ws: _Workspace | None = None):
     """Executed Δv (3K, nk), magnitudes (K + 1, nk) and, with ``moments``, the outputs (n_out, nk) of block k."""
     ws = ws or _Workspace(spec)
@@ -221,19 +209,19 @@ def guided_block(spec: GuidedSpec, k: int, ws: _Workspace | None = None):
     K = spec.n_burns
     x, x2 = ws.x[:, :nb], ws.x2[:, :nb]
     zT = z.T
-    _matmul(spec.start, zT, x)
+    blocked_matmul(spec.start, zT, x)
     if spec.moments:
-        _matmul(spec.L0, zT, ws.x0[:, :nb])
+        blocked_matmul(spec.L0, zT, ws.x0[:, :nb])
     comps = ws.comps[:, :nb]
     u = None
     for j in range(K):
         if spec.closed or j == 0:
             G = spec.gains[j] if spec.closed else spec.gains[0]
-            u = _matmul(G, x, ws.u[: G.shape[0], :nb])
+            u = blocked_matmul(G, x, ws.u[: G.shape[0], :nb])
             nv = spec.nav[j]
             if nv is not None:
                 F, r0 = nv
-                u += _matmul(F, ze[r0 : r0 + F.shape[1]], ws.nu[: G.shape[0], :nb])
+                u += blocked_matmul(F, ze[r0 : r0 + F.shape[1]], ws.nu[: G.shape[0], :nb])
         rows = spec.comps[j] if spec.closed else spec.open_rows[j]
         c = comps[3 * j : 3 * j + 3]
         vb = spec.vbar[j]
@@ -249,7 +237,7 @@ def guided_block(spec: GuidedSpec, k: int, ws: _Workspace | None = None):
             np.add(x[3 + i], c[i], out=x[3 + i])
             x[3 + i] -= vb[i]
         if j + 1 < K:
-            _matmul(spec.phis[j], x, x2)
+            blocked_matmul(spec.phis[j], x, x2)
             x, x2 = x2, x
     mags = magnitudes(comps, spec.col_burn, K, out=ws.mags[:, :nb], tmp=ws.tmp[:nb])
     out = None
