@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scenario import horizon_end
-from ._inequalities import _MAX_EVALS, PATH_TOL, bisect_bound
+from ._inequalities import _MAX_EVALS, PATH_TOL, bisect_bound, coast_arcs, schedule_arcs
 
 __all__ = ["ArcApproach", "ClosestApproach", "CoastGrid", "batch_approach", "closest_approach", "coast_arcs",
            "coast_grid", "coast_samples", "coast_bounds", "coast_function", "refine_minima",
@@ -143,44 +143,6 @@ class ClosestApproach:
         """
         return {"range": self.range, "time": self.time, "bound": self.bound, "proven": self.proven,
                 "evaluations": self.evaluations, "arcs": [a.to_dict() for a in self.arcs]}
-
-
-def coast_arcs(plan, a: float, b: float) -> list[tuple[float, float]]:
-    """The coast arcs of a plan between epochs a and b: cut at every burn that fires strictly inside.
-
-    Parameters
-    ----------
-    plan : Plan
-    a, b : float
-        The interval, s.
-
-    Returns
-    -------
-    arcs : list of (float, float)
-        Consecutive (start, end) epochs, s, covering [a, b].
-    """
-    return schedule_arcs(a, b, [bt.time for bt in plan.burns if bt.magnitude > 0.0])
-
-
-def schedule_arcs(a: float, b: float, burn_times) -> list[tuple[float, float]]:
-    """The coast arcs between epochs a and b of a burn schedule: cut at every burn strictly inside.
-
-    Parameters
-    ----------
-    a, b : float
-        The interval, s.
-    burn_times : iterable of float
-        The burns' epochs, s.
-
-    Returns
-    -------
-    arcs : list of (float, float)
-        Consecutive (start, end) epochs, s, covering [a, b] (one arc (a, a) when b ≤ a).
-    """
-    if b <= a:
-        return [(a, a)]
-    cuts = sorted({a, b} | {float(t) for t in burn_times if a < t < b})
-    return list(zip(cuts[:-1], cuts[1:]))
 
 
 def coast_samples(model, ta: float, tb: float) -> np.ndarray:

@@ -46,6 +46,9 @@ __all__ = [
     "PathCheck",
     "InequalityError",
     "path_epochs",
+    "span_epochs",
+    "coast_arcs",
+    "schedule_arcs",
     "path_scale",
     "check_path",
     "check_paths",
@@ -147,7 +150,7 @@ def path_epochs(p, scenario) -> np.ndarray:
 
     An instant: its time.  An interval: ``p.samples`` epochs evenly spaced in the
     model's phase (in time on a circular orbit), default 16 per revolution (at
-    least 9, at most 2000), plus every burn epoch inside it.
+    least 9, at most 2000), plus every burn epoch inside it (:func:`span_epochs`).
 
     Parameters
     ----------
@@ -161,19 +164,72 @@ def path_epochs(p, scenario) -> np.ndarray:
         Sorted, unique absolute epochs, s, from the start to the end of the interval.
     """
     a, b = p.interval
-    if b == a:
+    return span_epochs(scenario, a, b, p.samples)
+
+
+def span_epochs(scenario, a: float, b: float, samples: int | None = None) -> np.ndarray:
+    """Epochs evenly spaced in the model's phase over [a, b] plus every burn epoch strictly inside.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Gives the model (its phase) and the burn epochs.
+    a, b : float
+        The span, s (one epoch, ``a``, when b ≤ a).
+    samples : int, optional
+        Number of evenly spaced epochs; default 16 per revolution of the phase, at least 9, at most 2000.
+
+    Returns
+    -------
+    epochs : ndarray, shape (k,)
+        Sorted, unique absolute epochs, s, from ``a`` to ``b``.
+    """
+    if b <= a:
         return np.array([a])
     model = scenario.model
-    if p.samples is not None:
-        n = p.samples
+    if samples is not None:
+        n = samples
     else:
         n = int(min(2000, max(9, math.ceil(16 * model.phase_span(a, b) / (2 * math.pi)) + 1)))
     inside = [bt.time for bt in scenario.burns if a < bt.time < b]
     return sorted_unique(np.concatenate([model.sample(a, b, n), inside]))
 
 
-def _arcs(plan, a: float, b: float) -> list[tuple[float, float]]:
-    cuts = sorted({a, b} | {bt.time for bt in plan.burns if a < bt.time < b and bt.magnitude > 0.0})
+def coast_arcs(plan, a: float, b: float) -> list[tuple[float, float]]:
+    """The coast arcs of a plan between epochs a and b: cut at every burn that fires strictly inside.
+
+    Parameters
+    ----------
+    plan : Plan
+    a, b : float
+        The interval, s.
+
+    Returns
+    -------
+    arcs : list of (float, float)
+        Consecutive (start, end) epochs, s, covering [a, b].
+    """
+    return schedule_arcs(a, b, [bt.time for bt in plan.burns if bt.magnitude > 0.0])
+
+
+def schedule_arcs(a: float, b: float, burn_times) -> list[tuple[float, float]]:
+    """The coast arcs between epochs a and b of a burn schedule: cut at every burn strictly inside.
+
+    Parameters
+    ----------
+    a, b : float
+        The interval, s.
+    burn_times : iterable of float
+        The burns' epochs, s.
+
+    Returns
+    -------
+    arcs : list of (float, float)
+        Consecutive (start, end) epochs, s, covering [a, b] (one arc (a, a) when b ≤ a).
+    """
+    if b <= a:
+        return [(a, a)]
+    cuts = sorted({a, b} | {float(t) for t in burn_times if a < t < b})
     return list(zip(cuts[:-1], cuts[1:]))
 
 
@@ -227,7 +283,7 @@ def check_path(plan, p, *, tol: float = PATH_TOL) -> PathCheck:
         return PathCheck(p.label, p.kind, (a, b), g, a, scale, g, tol, (a,) if g > tol * scale else (), 1)
     model = plan.scenario.model
     T0, T1, G0, G1, Ms, t_seen, g_seen, rmax = [], [], [], [], [], [], [], 0.0
-    for ta, tb in _arcs(plan, a, b):
+    for ta, tb in coast_arcs(plan, a, b):
         # _PER_REV samples per revolution of the model's phase: equal steps of ν·h, ν the local rate.
         n = max(_PER_ARC, int(math.ceil(model.phase_span(ta, tb) * _PER_REV / (2 * math.pi)))) + 1
         t = model.sample(ta, tb, n)
