@@ -22,7 +22,6 @@ zone's interval (and of each drift) plus the burn epochs.
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import cvxpy as cp
@@ -31,9 +30,11 @@ import numpy as np
 from .._errors import SolverError
 from ..assembly import position_maps
 from ..plans import InequalityError, horizon_end
+from ..plans._inequalities import span_epochs
 from ..safety import abort_cases, check_keep_out, passive_safety, separating_halfspace
 from ..safety import drift_states
 from ..safety import check_zone
+from ._paths import scaled_position
 
 __all__ = ["drop_zone_rows", "hold_keep_out", "MAX_KEEP_OUT_ROUNDS", "CONVERGED"]
 
@@ -41,19 +42,10 @@ __all__ = ["drop_zone_rows", "hold_keep_out", "MAX_KEEP_OUT_ROUNDS", "CONVERGED"
 MAX_KEEP_OUT_ROUNDS = 30
 #: Relative change of the objective below which the iteration has converged.
 CONVERGED = 1e-6
-# Starting epochs per revolution of an interval.
-_PER_REV = 16
 
 
 class KeepOutWarning(UserWarning):
     """The separating half-space iteration stopped before its objective converged (the plan is outside)."""
-
-
-def _start_epochs(sc, a: float, b: float) -> np.ndarray:
-    model = sc.model
-    n = int(min(2000, max(9, math.ceil(_PER_REV * model.phase_span(a, b) / (2 * math.pi)) + 1)))
-    inside = [bt.time for bt in sc.burns if a < bt.time < b]
-    return np.unique(np.concatenate([model.sample(a, b, n), inside]))
 
 
 def _rows(model, epochs, zone, r_bar, keep_cols, s0, y, v_ref, label):
@@ -75,8 +67,8 @@ def _rows(model, epochs, zone, r_bar, keep_cols, s0, y, v_ref, label):
                     f"{label} enters keep-out zone {zone.label} at t = {t:.6g} s whatever the burns do (it"
                     " depends on the initial state only); move the zone, the initial state or the first burn")
             continue
-        sig = 1.0 / (nb * v_ref)
-        out.append((sig * (n @ pa)) @ s0 + (sig * v_ref * row) @ y >= sig * d)
+        sig, rho = scaled_position(n @ pa, row, nb, s0, y, v_ref)
+        out.append(rho >= sig * d)
     return out
 
 
@@ -123,7 +115,7 @@ def hold_keep_out(model, plan, solve_paths):
     epochs = {}
     for z in zones:
         a, b = z.interval(sc.t0, t_end)
-        epochs[z.label] = _start_epochs(sc, a, b) if b > a else np.array([a])
+        epochs[z.label] = span_epochs(sc, a, b)
     col_burn = model.system.col_burn
     prev = None
     for rounds in range(1, MAX_KEEP_OUT_ROUNDS + 1):
@@ -149,7 +141,7 @@ def hold_keep_out(model, plan, solve_paths):
                 k = names.index(burn)
                 keep = (col_burn < k) if kind == "missed" else (col_burn <= k)
                 fn = drift_states(sc.model, tk, sk)
-                ts = _start_epochs(sc, tk, tk + spec.horizon)[1:]
+                ts = span_epochs(sc, tk, tk + spec.horizon)[1:]
                 for z in chosen:
                     c = check_zone(sc.model, [(tk, tk + spec.horizon, fn)], z)
                     ts_z = np.unique(np.concatenate([ts, [t for t in c.epochs if t > tk]]))

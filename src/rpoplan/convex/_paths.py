@@ -10,7 +10,33 @@ import numpy as np
 from ..assembly import position_maps
 from ..scenario import Scenario
 
-__all__ = ["path_family", "path_constraints"]
+__all__ = ["path_family", "path_constraints", "scaled_position"]
+
+
+def scaled_position(pa, pb, nb: float, s0, y, v_ref: float, sig: float | None = None):
+    """σ (pa s0 + pb Δv) as cvxpy with Δv = v_ref y, and σ: rows of unit norm in y like the equality rows.
+
+    Parameters
+    ----------
+    pa, pb : ndarray
+        The rows' maps of the initial state and of the burn components.
+    nb : float
+        ``‖pb‖``, > 0 unless ``sig`` is given.
+    s0, y : cvxpy.Parameter, cvxpy.Variable
+        The model's initial state and scaled burn components.
+    v_ref : float
+        The speed scale of y.
+    sig : float, optional
+        The scale; default ``1 / (nb v_ref)``.
+
+    Returns
+    -------
+    sig : float
+    rows : cvxpy.Expression
+    """
+    if sig is None:
+        sig = 1.0 / (nb * v_ref)
+    return sig, (sig * pa) @ s0 + (sig * v_ref * pb) @ y
 
 
 def path_family(p) -> str:
@@ -27,8 +53,8 @@ def path_constraints(sc: Scenario, p, epochs, s0, y, v_ref: float) -> list:
     out = []
     for pa, pb in zip(Pa, Pb):
         nb = float(np.linalg.norm(pb))
-        sig = 1.0 / (nb * v_ref) if nb > 0 else 1.0 / max(float(np.linalg.norm(pa @ sc.s0)), 1.0)
-        rho = (sig * pa) @ s0 + (sig * v_ref * pb) @ y  # σ r(t)
+        fixed = None if nb > 0 else 1.0 / max(float(np.linalg.norm(pa @ sc.s0)), 1.0)
+        sig, rho = scaled_position(pa, pb, nb, s0, y, v_ref, fixed)  # σ r(t)
         if p.kind == "cone":
             out.append(cp.SOC(p.axis @ rho, math.cos(p.half_angle) * rho))
         elif p.kind == "keep_out":
