@@ -97,7 +97,7 @@ class ExactGains:
         # The rows are spread over one thread per core (matmul releases the GIL),
         # each with BLAS held to one thread: two levels of threads on the same
         # cores thrash, and with BLAS single-threaded 4× larger blocks pay off
-        # (1.4× a bare matmul instead of 1.6–1.9×, benchmarks/bench_core.py).
+        # (closer to a bare matmul: benchmarks/bench_core.py).
         pool, blas = workers()
         edges = np.linspace(0, n, n_threads + 1).astype(int)
         with blas.limit(limits=1, user_api="blas"):

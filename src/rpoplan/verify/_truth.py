@@ -66,7 +66,7 @@ ARCS_PER_REVOLUTION = 8
 
 
 #: Cost of a revolution with perturbations (the target integrated too, zonal terms and drag), in two-body
-#: revolutions (benchmarks/results/perturbations.md: 1.8× with J2, 2.7× with J2 + drag, 3.4× with J2–J4 + drag).
+#: revolutions: the dearest measured case, J2–J4 with drag, rounded up (benchmarks/results/perturbations.md).
 PERTURBED_COST = 3.5
 
 
