@@ -8,10 +8,14 @@ from __future__ import annotations
 
 from ._errors import ScenarioError, suggest
 
-__all__ = ["METHODS", "CONVEX_METHODS", "check_method"]
+__all__ = ["METHODS", "CONVEX_METHODS", "NORM_KINDS", "check_method"]
 
 #: Convex method → its objective kind: ``l2`` Σ‖Δv_k‖₂ (SOCP), ``l1`` Σ‖Δv_k‖₁ (LP), ``energy`` Σ‖Δv_k‖₂² (QP).
 CONVEX_METHODS = {"min-fuel": "l2", "min-fuel-l1": "l1", "min-energy": "energy"}
+
+#: The objective kinds that are a sum of per-burn norms (a fuel): the active-set re-solve, the primer vector and
+#: Lawden's conditions apply to them, and their value is a speed.
+NORM_KINDS = ("l2", "l1")
 
 #: Every targeting method.
 METHODS = ("exact", *CONVEX_METHODS)

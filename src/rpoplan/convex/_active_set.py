@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sps
 
+from .._methods import NORM_KINDS
 from ..plans import BurnResult
 
 __all__ = ["ActiveSet", "ReducedSolution", "min_norm_operator", "CERT_TOL"]
@@ -151,7 +152,7 @@ class ActiveSet:
     """
 
     def __init__(self, Bs, v_ref, col_burn, n_burns, kind, always, tol=CERT_TOL):
-        if kind not in ("l2", "l1"):
+        if kind not in NORM_KINDS:
             raise ValueError(f"the active-set re-solve needs a separable norm objective, got {kind!r}")
         self.Bs = np.ascontiguousarray(Bs)
         self.BsT = np.ascontiguousarray(self.Bs.T)  # q = |Bsᵀ ν| in one contiguous GEMV

@@ -27,6 +27,7 @@ from ..safety import assess
 from ._keep_out import drop_zone_rows, hold_keep_out
 from ._paths import path_constraints, path_family
 from ._primer import PrimerHistory, model_primer
+from .._methods import NORM_KINDS
 from ._settings import CONVEX_METHODS, DEFAULT_TOL, MAX_PATH_ROUNDS, REDUCED_SETTINGS
 from ._status import AccuracyWarning
 
@@ -410,7 +411,7 @@ class ConvexModel:
                 self.equality.save_dual_value(nu)  # as a full solve would leave it
         if self.grid is not None:
             info["grid_count"] = self.grid.count
-            if info["objective_kind"] in ("l2", "l1") and "eq_dual" in info and not self.extended_by:
+            if info["objective_kind"] in NORM_KINDS and "eq_dual" in info and not self.extended_by:
                 ph = self.primer(info["eq_dual"], dv)
                 info["primer"] = ph
                 info["primer_max"] = ph.max_norm

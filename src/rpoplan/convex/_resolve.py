@@ -17,6 +17,7 @@ from .._errors import ScenarioError
 from ..plans import Plan
 from ..scenario import ANGLE_KEYS, Scenario
 from ._active_set import ActiveSet
+from .._methods import NORM_KINDS
 from ._settings import CONVEX_METHODS, DEFAULT_TOL, REDUCED_SETTINGS, RESOLVE_SETTINGS, RESOLVE_STRATEGIES
 
 __all__ = ["resolve", "scenario_with_targets", "active_set_blocker", "resolve_active_set"]
@@ -108,7 +109,7 @@ def resolve(model, s0=None, s_c=None, *, strategy: str = "auto", **solve_options
 
 def active_set_blocker(model, opts: dict) -> str | None:
     """Why the active-set re-solve does not apply (None if it does)."""
-    if CONVEX_METHODS[model.method] not in ("l2", "l1"):
+    if CONVEX_METHODS[model.method] not in NORM_KINDS:
         return f"the {model.method} objective is not a separable norm"
     if model.families:
         return "caps, bounds or path constraints (" + ", ".join(model.families) + ")"

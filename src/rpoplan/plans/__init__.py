@@ -27,10 +27,11 @@ from .._lazy import lazy_getattr
 # read (``rpoplan solve --quiet``, a sweep), needs neither the inequality proofs nor the approach kernel.
 _LAZY = {
     **dict.fromkeys(("INEQUALITY_TOL", "PATH_TOL", "InequalityError", "PathCheck", "burn_limit_rows", "burn_violations",
-                     "check_burn_limits", "check_path", "bisect_bound", "check_paths", "path_epochs"), "._inequalities"),
-    **dict.fromkeys(("arc_approach", "ArcApproach", "ClosestApproach", "closest_approach", "coast_arcs", "coast_bounds",
-                     "coast_function", "coast_samples", "CoastGrid", "batch_approach", "coast_grid", "schedule_arcs"),
-                    "._approach"),
+                     "check_burn_limits", "check_path", "bisect_bound", "check_paths", "path_epochs", "span_epochs"),
+                    "._inequalities"),
+    **dict.fromkeys(("coast_arcs", "schedule_arcs"), "._inequalities"),
+    **dict.fromkeys(("arc_approach", "ArcApproach", "ClosestApproach", "closest_approach", "coast_bounds",
+                     "coast_function", "coast_samples", "CoastGrid", "batch_approach", "coast_grid"), "._approach"),
 }
 
 __getattr__ = lazy_getattr(__name__, _LAZY)
@@ -40,5 +41,5 @@ __all__ = [
     "LinearityWarning", "PATH_TOL", "PathCheck", "Plan", "PlanCheckError", "RESIDUAL_TOL", "Trajectory",
     "burn_limit_rows", "burn_violations", "check_burn_limits", "check_path", "check_paths", "check_plan", "check_states", "linearity",
     "make_plan", "ArcApproach", "ClosestApproach", "closest_approach", "arc_approach", "coast_arcs", "coast_bounds", "coast_function", "coast_samples", "bisect_bound", "path_epochs", "PlanInfo", "relative_residuals",
-    "CoastGrid", "batch_approach", "coast_grid", "horizon_end", "schedule_arcs",
+    "CoastGrid", "batch_approach", "coast_grid", "horizon_end", "schedule_arcs", "span_epochs",
 ]

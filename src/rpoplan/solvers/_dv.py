@@ -15,7 +15,7 @@ from ..plans import burn_limit_rows
 from ..plans._inequalities import path_scale
 
 from .._errors import ScenarioError
-from .._methods import CONVEX_METHODS
+from .._methods import CONVEX_METHODS, NORM_KINDS
 from ..scenario import ACCEL_KEYS, AXES, Scenario
 
 from ._formulation import _CONVEX_METHOD, FORMULATION_OF_METHOD, REFERENCE_OPTIONS, CvxpyProblem, Formulation, QPData, Reference
@@ -73,7 +73,7 @@ class DvFormulation(Formulation):
         if self.strictly_convex and not self._caps and not self._path:
             self.interfaces = ("cvxpy", "qpsolvers")
         u = scenario.length_unit
-        self.objective_unit = f"{u}/s" if self._objective in ("l2", "l1") else f"({u}/s)^2"
+        self.objective_unit = f"{u}/s" if self._objective in NORM_KINDS else f"({u}/s)^2"
         self._B = np.asarray(self.system.B)
         self._rhs = np.asarray(self.system.rhs())
         # Path constraints at the epochs the convex model enforces them (every back-end gets the same problem).
