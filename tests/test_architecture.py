@@ -10,7 +10,10 @@ from __future__ import annotations
 import ast
 import functools
 import importlib.util
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 from typing import NamedTuple
 
@@ -337,22 +340,48 @@ def test_the_document_has_one_line_per_module_in_its_layer():
     assert not misplaced, f"docs/architecture.md names modules under another layer: {', '.join(misplaced)}"
 
 
-# Modules that are Clohessy–Wiltshire results by nature (the Zanetti & Clark laws) and the dynamics
-# layer itself may use the CW functions; everything else goes through the model seam (RelativeModel).
-CW_ALLOWED = ("rpoplan.dynamics", "rpoplan.glideslope", "rpoplan.verify._glideslope_sim", "rpoplan.verify._glideslope_mc",
-              "rpoplan")
-CW_NAMES = {"cw_stm", "pva", "system_matrix", "CWModel", "check_mean_motion"}
+# Modules that are Clohessy–Wiltshire results by nature (the Zanetti & Clark laws and the verification's
+# simulations of them) and the dynamics layer itself may use the CW functions; the root package re-exports them.
+# Everything else goes through the model seam (RelativeModel); the scenario names only the model class, to build
+# a circular target's model, never the closed forms.
+CW_ALLOWED = ("rpoplan.dynamics", "rpoplan.glideslope", "rpoplan.verify._glideslope_sim", "rpoplan.verify._glideslope_mc")
+CW_NAMES = {"cw_stm", "pva", "system_matrix", "CWModel"}
+CW_CLASS_USERS = {"rpoplan.scenario._objects": {"CWModel"}}
 
 
 def test_nothing_above_the_model_seam_uses_the_cw_functions():
     bad = []
     for mod, path in MODULES.items():
-        if mod == "rpoplan" or any(mod == p or mod.startswith(p + ".") for p in CW_ALLOWED[:-1]):
+        if mod == "rpoplan" or any(mod == p or mod.startswith(p + ".") for p in CW_ALLOWED):
             continue
         for n in _import_nodes(ast.parse(path.read_text()), top_level_only=False):
-            if isinstance(n, ast.ImportFrom) and any(_resolve(mod, path.name == "__init__.py", n)[0].startswith(d)
-                                                     for d in ("rpoplan.dynamics",)):
-                used = {a.name for a in n.names} & (CW_NAMES - {"check_mean_motion"})
-                if used and not mod.startswith("rpoplan.scenario"):
+            if isinstance(n, ast.ImportFrom) and _resolve(mod, path.name == "__init__.py", n)[0].startswith(
+                    "rpoplan.dynamics"):
+                used = {a.name for a in n.names} & CW_NAMES - CW_CLASS_USERS.get(mod, set())
+                if used:
                     bad.append(f"{mod} imports {sorted(used)} from the dynamics")
     assert not bad, "\n".join(bad)
+
+
+def _fresh(code: str) -> str:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(SRC), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([sys.executable, "-c", code], env=env, check=True, capture_output=True,
+                          text=True).stdout
+
+
+# The exact-targeting path that ``import rpoplan`` loads; every other public subpackage or module loads on first use.
+EAGER = {"assembly", "dynamics", "exact", "orbits", "plans", "safety", "scenario"}
+PUBLIC = sorted(f.stem if f.suffix else f.name for f in (SRC / "rpoplan").iterdir()
+                if not f.name.startswith("_") and (f.suffix == ".py" or (f / "__init__.py").is_file()))
+
+
+def test_every_public_subpackage_is_an_attribute_of_rpoplan_and_the_heavy_ones_load_on_first_use():
+    out = _fresh(
+        "import sys, rpoplan\n"
+        f"names = {PUBLIC!r}\n"
+        "print(' '.join(n for n in names if 'rpoplan.' + n in sys.modules))\n"
+        "for n in names:\n"
+        "    assert getattr(rpoplan, n) is sys.modules['rpoplan.' + n], n\n")
+    loaded = set(out.split())
+    assert loaded <= EAGER, f"import rpoplan imports {sorted(loaded - EAGER)}"
+    assert set(PUBLIC) - EAGER, "no subpackage left to load on first use"

@@ -2,9 +2,9 @@
 
 The public surface is curated here (the layers are in docs/architecture.md).
 The exact-targeting path (scenario, assembly, exact solve, gains) imports only
-numpy; the convex,
-glideslope, verification and plotting layers load on first use so that
-``import rpoplan`` and the ``rpoplan solve`` command stay light.
+numpy; the other public subpackages and modules (backends, convex, glideslope,
+lincov, solvers, verify, export, sweep, plotting, report, reference, cli) load
+on first use so that ``import rpoplan`` and the ``rpoplan solve`` command stay light.
 """
 
 from __future__ import annotations
@@ -33,7 +33,9 @@ from ._version import __version__
 from ._lazy import lazy_getattr
 
 # Heavy layers, imported on first attribute access (PEP 562): "." is the submodule of that name.
-_LAZY = {**dict.fromkeys(("convex", "glideslope", "plotting", "verify", "solvers", "orbits", "export"), "."),
+# orbits and safety are imported by the scenario layer; their entries keep them reachable regardless.
+_LAZY = {**dict.fromkeys(("orbits", "safety", "backends", "convex", "glideslope", "lincov", "solvers", "verify",
+                          "export", "sweep", "plotting", "report", "reference", "cli"), "."),
          **dict.fromkeys(("ExactGains", "precompute_gains"), ".exact")}
 __getattr__ = lazy_getattr(__name__, _LAZY)
 
