@@ -229,15 +229,6 @@ class Controllability:
         """No constraint group is out of reach and no component is idle."""
         return self.condition_number <= self.max_condition and not self.idle_components
 
-    @property
-    def well_conditioned(self) -> bool:
-        return self.controllable and self.condition_number <= WARN_CONDITION
-
-    # Kept for users of the former row-normalised diagnosis.
-    @property
-    def conflicting_constraints(self) -> list[list[str]]:
-        return self.singular_groups
-
 
 def _groups(U: np.ndarray, s: np.ndarray, cut: float, labels) -> list[list[str]]:
     out: list[list[str]] = []

@@ -150,11 +150,6 @@ class Backend:
         return f"{self.interface}:{self.name}"
 
     @property
-    def first_order(self) -> bool:
-        """True for an ADMM / splitting method (:data:`FIRST_ORDER`): accurate to its stopping tolerances only."""
-        return self.name in FIRST_ORDER
-
-    @property
     def needs_positive_definite(self) -> bool:
         """True for a qpsolvers back-end that rejects a semidefinite P (see :data:`PD_ONLY`)."""
         return self.interface == "qpsolvers" and self.name in PD_ONLY

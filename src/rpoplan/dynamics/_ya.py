@@ -312,11 +312,6 @@ class YAModel(RelativeModel):
     def eccentricity(self) -> float:
         return self.e
 
-    @property
-    def semi_latus_rectum(self) -> float:
-        """p = a(1 − e²), m."""
-        return self._cache["p"]
-
     # ------------------------------------------------------------------ the target on its orbit
     def true_anomaly(self, t):
         """θ(t) from Kepler's equation, M = M_ref + n(t − t_ref), unwrapped (continuous over revolutions).

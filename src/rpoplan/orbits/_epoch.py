@@ -14,7 +14,7 @@ import re
 
 from .._errors import ScenarioError
 
-__all__ = ["parse_epoch", "utc_at", "format_utc", "seconds_between"]
+__all__ = ["parse_epoch", "format_utc"]
 
 _ISO = re.compile(r"^(\d{4})-(\d{2})-(\d{2})[T ](\d{2}):(\d{2}):(\d{2}(?:\.\d+)?)(Z|[+-]\d{2}:?\d{2})?$")
 
@@ -56,11 +56,6 @@ def parse_epoch(value, field: str = "epoch") -> _dt.datetime:
     return d.astimezone(_dt.timezone.utc)
 
 
-def utc_at(epoch: _dt.datetime, seconds: float) -> _dt.datetime:
-    """The UTC instant ``seconds`` after ``epoch``."""
-    return epoch + _dt.timedelta(seconds=float(seconds))
-
-
 def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True, digits: int = 6) -> str:
     """``YYYY-MM-DDThh:mm:ss.ffffffZ`` of the instant ``seconds`` after ``epoch`` (CCSDS wants no ``Z``).
 
@@ -90,11 +85,6 @@ def format_utc(epoch: _dt.datetime, seconds: float = 0.0, *, z: bool = True, dig
     d = epoch.replace(microsecond=0) + _dt.timedelta(seconds=whole)
     s = d.strftime("%Y-%m-%dT%H:%M:%S") + (f"{frac:.{digits}f}"[1:] if digits > 0 else "")
     return s + "Z" if z else s
-
-
-def seconds_between(a: _dt.datetime, b: _dt.datetime) -> float:
-    """b − a in seconds."""
-    return (b - a).total_seconds()
 
 
 def epoch_line(epoch: _dt.datetime, events) -> str:

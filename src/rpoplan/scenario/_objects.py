@@ -179,11 +179,6 @@ class Target:
         """a(1 − e), m."""
         return self.radius_m * (1.0 - self.eccentricity)
 
-    @property
-    def apogee_radius(self) -> float:
-        """a(1 + e), m."""
-        return self.radius_m * (1.0 + self.eccentricity)
-
 
 @dataclass(frozen=True)
 class Burn(_Picklable):

@@ -236,10 +236,6 @@ class Comparison:
         ran = [r for r in self.rows if r.agrees is not None]
         return self.reference.ok and bool(ran) and all(r.agrees for r in ran)
 
-    @property
-    def disagreeing(self) -> list[ComparisonRow]:
-        return [r for r in self.rows if r.agrees is False]
-
     def row(self, solver: str) -> ComparisonRow:
         """The row of ``"interface:name"`` (or a bare name, cvxpy first).
 
