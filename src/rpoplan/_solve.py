@@ -53,7 +53,6 @@ def solve(scenario, method: str = "exact", **options) -> Plan:
                 f"option(s) {', '.join(unknown)} have no effect with the exact method (it takes max_condition only);"
                 " choose a convex method, e.g. method='min-fuel', to use a solver", field=unknown[0])
         return solve_exact(scenario, **options)
-    check_method(method)
     from . import convex
 
     return convex.solve_convex(scenario, method=method, **options)
