@@ -223,7 +223,7 @@ class OutputPathError(RpoplanError, ValueError):
     path : str
         The path as given.
     field : str or None
-        The option that gave it (set by the command line, e.g. ``--plot``).
+        What gave the path, set by a caller that knows it; the message then starts with it.
     """
 
     def __init__(self, message: str, *, path: str, field: str | None = None):
@@ -231,10 +231,6 @@ class OutputPathError(RpoplanError, ValueError):
         self.path = path
         self.field = field
         super().__init__(f"{field}: {message}" if field else message)
-
-    def for_option(self, flag: str) -> "OutputPathError":
-        """The same error naming the command-line option that gave the path."""
-        return OutputPathError(self.message, path=self.path, field=flag)
 
 
 #: Names users type for rpoplan's keys (other tools' conventions): checked before spelling distance,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import contextlib
 import sys
 
-__all__ = ["check_outputs", "load_targeted", "print_json", "note", "options_named", "whole_option"]
+__all__ = ["check_outputs", "for_option", "load_targeted", "print_json", "note", "options_named", "whole_option"]
 
 
 def _figure(args):
@@ -53,7 +53,27 @@ def check_outputs(args) -> None:
             try:
                 check(args)
             except OutputPathError as exc:
-                raise exc.for_option("--" + name) from None
+                raise for_option(exc, "--" + name) from None
+
+
+def for_option(exc, flag: str):
+    """The same output-path error naming the command-line option that gave the path.
+
+    Parameters
+    ----------
+    exc : OutputPathError
+        The library's error, which names no option.
+    flag : str
+        The option, e.g. ``"--plot"``.
+
+    Returns
+    -------
+    OutputPathError
+        A new error with ``field=flag``, its message starting with the flag.
+    """
+    from .._errors import OutputPathError
+
+    return OutputPathError(exc.message, path=exc.path, field=flag)
 
 
 def load_targeted(path):

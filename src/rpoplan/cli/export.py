@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from .._methods import METHODS
-from ._common import load_targeted, options_named
+from ._common import for_option, load_targeted, options_named
 
 __all__ = ["configure", "run", "HELP"]
 
@@ -55,7 +55,7 @@ def run(args) -> int:
         try:
             check_output_path(path, _SUFFIXES[k], f"an {k.upper()} file" if k != "csv" else "a CSV file")
         except OutputPathError as exc:
-            raise exc.for_option(f"--{k}") from None
+            raise for_option(exc, f"--{k}") from None
     if not (args.step > 0 and args.step < float("inf")):
         raise ScenarioError(f"--step must be a positive number of seconds, got {args.step!r}", field="--step")
     from .._solve import solve

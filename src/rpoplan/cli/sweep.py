@@ -7,7 +7,7 @@ dask and matplotlib load only when the options ask for them.
 from __future__ import annotations
 
 from .._methods import METHODS
-from ._common import whole_option
+from ._common import for_option, whole_option
 
 import json
 import math
@@ -246,7 +246,7 @@ def run(args) -> int:
                 closest_approach=args.closest_approach,
             )
     except OutputPathError as exc:
-        raise exc.for_option("--save") from None
+        raise for_option(exc, "--save") from None
     except ScenarioError as exc:
         if exc.field in ("dask", "time_limit", "max_failure_rate", "samples", "seed", "chunk_size", "workers",
                          "method", "solver"):
