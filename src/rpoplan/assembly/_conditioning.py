@@ -56,6 +56,8 @@ __all__ = [
     "length_scale",
     "nondimensional_B",
     "physical_condition",
+    "condition_from_singular_values",
+    "singular_cut",
     "controllability",
     "require_controllable",
 ]
@@ -178,17 +180,43 @@ def physical_condition(system, B=None) -> float:
     n, m = Bt.shape
     if n == 0 or m < n or not np.all(np.isfinite(Bt)):
         return math.inf
-    return _kappa(np.linalg.svd(Bt, compute_uv=False), n)
+    return condition_from_singular_values(np.linalg.svd(Bt, compute_uv=False), n)
 
 
-def _kappa(s: np.ndarray, n: int) -> float:
-    """max(σ_max, 1)/σ_n: the orbit's own unit sensitivity bounds σ_max from below (module docstring)."""
+def condition_from_singular_values(s: np.ndarray, n: int) -> float:
+    """max(σ_max, 1)/σ_n: the orbit's own unit sensitivity bounds σ_max from below (module docstring).
+
+    Parameters
+    ----------
+    s : ndarray
+        Singular values of B̃, descending.
+    n : int
+        How many count: σ_n is ``s[n - 1]``.
+
+    Returns
+    -------
+    kappa : float
+        The physical condition number, ``inf`` when σ_n is zero or missing.
+    """
     smin = float(s[n - 1]) if s.size >= n else 0.0
     return math.inf if smin == 0.0 else max(float(s[0]), 1.0) / smin
 
 
-def _cut(s: np.ndarray, limit: float) -> float:
-    """max(σ_max, 1)/limit: the singular values of B̃ (descending) at or below it would make κ exceed ``limit``."""
+def singular_cut(s: np.ndarray, limit: float) -> float:
+    """The singular value at or below which κ would exceed ``limit``: max(σ_max, 1)/limit.
+
+    Parameters
+    ----------
+    s : ndarray
+        Singular values of B̃, descending.
+    limit : float
+        The largest acceptable condition number.
+
+    Returns
+    -------
+    cut : float
+        Singular values at or below it are out of reach.
+    """
     return max(float(s[0]) if s.size else 0.0, 1.0) / limit
 
 
@@ -320,12 +348,12 @@ def _controllability(system, max_condition: float) -> Controllability:
         return Controllability(math.inf, np.zeros(0), [bad], [bad], [], ["the transition matrices overflowed"],
                             max_condition=max_condition)
     U, s, _ = np.linalg.svd(Bt, full_matrices=False)
-    cond = _kappa(s, n)
+    cond = condition_from_singular_values(s, n)
     if m < n:  # more constraints than components: rank at most m
         s = np.concatenate([s, np.zeros(n - m)])
         U = np.linalg.svd(Bt, full_matrices=True)[0]
-    weak = _groups(U, s, _cut(s, WARN_CONDITION), labels) if cond > WARN_CONDITION else []
-    singular = _groups(U, s, _cut(s, max_condition), labels) if cond > max_condition else []
+    weak = _groups(U, s, singular_cut(s, WARN_CONDITION), labels) if cond > WARN_CONDITION else []
+    singular = _groups(U, s, singular_cut(s, max_condition), labels) if cond > max_condition else []
     idle: list[str] = []
     if n == m:
         cn = np.linalg.norm(Bt, axis=0)

@@ -50,7 +50,7 @@ import numpy as np
 
 from ..assembly import (MAX_CONDITION, WARN_CONDITION, IllConditionedWarning, burn_influence, controllability,
                         nondimensional_B, rate_power)
-from ..assembly._conditioning import _cut, _kappa
+from ..assembly._conditioning import condition_from_singular_values, singular_cut
 from ..exact import precompute_gains, solve_exact
 from ..scenario._error_models import GatesSpec, check_guidance
 
@@ -228,12 +228,12 @@ def _stage(system, k: int, A0: np.ndarray, phi_back: np.ndarray, max_condition: 
     Ak = A0[rows] @ phi_back
     Bt = nondimensional_B(system, rate=w)[np.ix_(rows, cols)]  # B̃ = diag(ω^{1−k}) B_k
     U, s, Vt = np.linalg.svd(Bt, full_matrices=False)
-    cut = _cut(s, max_condition)
+    cut = singular_cut(s, max_condition)
     keep = s > cut
     r = int(keep.sum())
     reach = np.linalg.norm(Bt, axis=1) > cut
     unreachable = tuple(lab for lab, ok in zip(labels, reach) if not ok)
-    kappa = _kappa(s, r) if r else 1.0  # over the kept singular values, s[:r]
+    kappa = condition_from_singular_values(s, r) if r else 1.0  # over the kept singular values, s[:r]
     if kappa > WARN_CONDITION:
         warnings.warn(
             f"the re-targeting at {burn_name} is ill-conditioned (physical condition number {kappa:.3g} > "
