@@ -27,7 +27,7 @@ rotating frame, ρ′ = E ρ̇ − E(Ω × ρ) (E the rows of the frame's axes) 
 * rectilinear: the Cartesian components above, x = ρ′·x̂, …;
 * curvilinear (Dannemiller's Local Vertical Curvilinear): spherical coordinates about the
   body's centre scaled by the target's radius R, x = R Δλ, y = R φ, z = R − r, with their rates
-  (``_basis_to_lvc`` below, evaluated without differences of large numbers).
+  (``basis_to_lvc`` below, evaluated without differences of large numbers).
 
 TNW is given as axes (:func:`frame_axes`), the frame of an impulse in CCSDS OPM
 (``MAN_REF_FRAME = TNW``); a relative *state* in TNW would rotate with the velocity direction,
@@ -50,6 +50,13 @@ __all__ = [
     "lvlh_to_inertial",
     "inertial_to_ric",
     "ric_to_inertial",
+    "check_relative_frame",
+    "basis_to_lvc",
+    "lvc_to_basis",
+    "omega_cross",
+    "spherical_axes",
+    "row_dot",
+    "inertial_states",
 ]
 
 #: The two forms of the LVLH relative state (``relative_frame``): the same as ``verify --frame``.
@@ -70,8 +77,19 @@ def check_relative_frame(frame: str, field: str = "relative_frame") -> str:
     return frame
 
 
-def _spherical_axes(dl, phi):
-    """e_r, e_λ, e_φ of the chaser in the target basis, each shape (..., 3)."""
+def spherical_axes(dl, phi):
+    """e_r, e_λ, e_φ of the chaser in the target basis.
+
+    Parameters
+    ----------
+    dl, phi : array_like
+        The chaser's longitude and latitude from the target, rad.
+
+    Returns
+    -------
+    e_r, e_l, e_p : ndarray
+        The unit vectors, each shape (..., 3).
+    """
     cl, sl, cp, sp = np.cos(dl), np.sin(dl), np.cos(phi), np.sin(phi)
     zero = np.zeros_like(dl)
     e_r = np.stack([cp * cl, cp * sl, sp], axis=-1)
@@ -80,14 +98,42 @@ def _spherical_axes(dl, phi):
     return e_r, e_l, e_p
 
 
-def _dot(a, b):
+def row_dot(a, b):
+    """a · b over the last axis.
+
+    Parameters
+    ----------
+    a, b : ndarray
+        Vectors, shape (..., k).
+
+    Returns
+    -------
+    ndarray
+        Shape (...).
+    """
     return np.sum(a * b, axis=-1)
 
 
 # --------------------------------------------------------------------------- relative (basis) <-> LVC
-def _basis_to_lvc(p: np.ndarray, w: np.ndarray, R, frame: str, Rd=0.0) -> np.ndarray:
-    """(p, w) in the target basis → LVC state [x, y, z, ẋ, ẏ, ż], shape (..., 6); R, Ṙ the target's radius and
-    radial rate (curvilinear: module docstring)."""
+def basis_to_lvc(p: np.ndarray, w: np.ndarray, R, frame: str, Rd=0.0) -> np.ndarray:
+    """(p, w) in the target basis → LVC state [x, y, z, ẋ, ẏ, ż] (curvilinear: module docstring).
+
+    Parameters
+    ----------
+    p, w : ndarray
+        The chaser's position and rotating-frame velocity relative to the target in its basis, shape (..., 3).
+    R : float or ndarray
+        The target's radius, m.
+    frame : str
+        ``"curvilinear"`` or ``"rectilinear"``.
+    Rd : float or ndarray
+        The target's radial rate Ṙ, m/s.
+
+    Returns
+    -------
+    ndarray
+        The LVC state, shape (..., 6).
+    """
     out = np.empty(p.shape[:-1] + (6,))
     if frame == "rectilinear":
         out[..., 0], out[..., 1], out[..., 2] = p[..., 1], p[..., 2], -p[..., 0]
@@ -99,22 +145,44 @@ def _basis_to_lvc(p: np.ndarray, w: np.ndarray, R, frame: str, Rd=0.0) -> np.nda
     r = np.hypot(hxy, c)
     dl = np.arctan2(b, a)
     phi = np.arctan2(c, hxy)
-    e_r, e_l, e_p = _spherical_axes(dl, phi)
+    e_r, e_l, e_p = spherical_axes(dl, phi)
     out[..., 0] = R * dl
     out[..., 1] = R * phi
-    out[..., 2] = -(_dot(p, p) + 2.0 * R * p[..., 0]) / (r + R)  # R − r without cancellation
+    out[..., 2] = -(row_dot(p, p) + 2.0 * R * p[..., 0]) / (r + R)  # R − r without cancellation
     # The chaser's velocity in the rotating frame is Ṙ r̂ + w (r̂ = (1, 0, 0) here): its spherical rates are
     # r cos φ (λ̇ − θ̇) = w·e_λ − Ṙ sin Δλ,  r φ̇ = w·e_φ − Ṙ sin φ cos Δλ,  ṙ = w·e_r + Ṙ cos φ cos Δλ.
-    out[..., 3] = R * (_dot(w, e_l) - Rd * np.sin(dl)) / hxy + Rd * dl
-    out[..., 4] = R * (_dot(w, e_p) - Rd * np.sin(phi) * np.cos(dl)) / r + Rd * phi
+    out[..., 3] = R * (row_dot(w, e_l) - Rd * np.sin(dl)) / hxy + Rd * dl
+    out[..., 4] = R * (row_dot(w, e_p) - Rd * np.sin(phi) * np.cos(dl)) / r + Rd * phi
     # ż = Ṙ − ṙ = Ṙ (1 − cos φ cos Δλ) − w·e_r, the bracket without cancellation.
     omc = 2.0 * np.sin(0.5 * phi) ** 2 + 2.0 * np.cos(phi) * np.sin(0.5 * dl) ** 2
-    out[..., 5] = Rd * omc - _dot(w, e_r)
+    out[..., 5] = Rd * omc - row_dot(w, e_r)
     return out
 
 
-def _lvc_to_basis(s: np.ndarray, R, frame: str, Rd=0.0) -> tuple[np.ndarray, np.ndarray]:
-    """LVC state → (p, w) in the target basis (R, Ṙ the target's radius and radial rate)."""
+def lvc_to_basis(s: np.ndarray, R, frame: str, Rd=0.0) -> tuple[np.ndarray, np.ndarray]:
+    """LVC state → (p, w) in the target basis, the inverse of :func:`basis_to_lvc`.
+
+    Parameters
+    ----------
+    s : ndarray
+        The LVC state, shape (..., 6).
+    R : float or ndarray
+        The target's radius, m.
+    frame : str
+        ``"curvilinear"`` or ``"rectilinear"``.
+    Rd : float or ndarray
+        The target's radial rate Ṙ, m/s.
+
+    Returns
+    -------
+    p, w : ndarray
+        Position and rotating-frame velocity in the target basis, each shape (..., 3).
+
+    Raises
+    ------
+    ScenarioError
+        A curvilinear state outside the coordinates' domain.
+    """
     p = np.empty(s.shape[:-1] + (3,))
     w = np.empty_like(p)
     if frame == "rectilinear":
@@ -131,7 +199,7 @@ def _lvc_to_basis(s: np.ndarray, R, frame: str, Rd=0.0) -> tuple[np.ndarray, np.
     dl, phi = x / R, y / R
     r = R - z
     cp = np.cos(phi)
-    e_r, e_l, e_p = _spherical_axes(dl, phi)
+    e_r, e_l, e_p = spherical_axes(dl, phi)
     p[..., 0] = -z * cp * np.cos(dl) - R * (2.0 * np.sin(0.5 * phi) ** 2 + 2.0 * cp * np.sin(0.5 * dl) ** 2)
     p[..., 1] = r * cp * np.sin(dl)
     p[..., 2] = r * np.sin(phi)
@@ -146,8 +214,21 @@ def _lvc_to_basis(s: np.ndarray, R, frame: str, Rd=0.0) -> tuple[np.ndarray, np.
     return p, w
 
 
-def _omega_cross(p: np.ndarray, omega) -> np.ndarray:
-    """Ω × ρ in the target basis, Ω = ω ĥ = −ω ŷ: ω (−p_x, p_r, 0)."""
+def omega_cross(p: np.ndarray, omega) -> np.ndarray:
+    """Ω × ρ in the target basis, Ω = ω ĥ = −ω ŷ: ω (−p_x, p_r, 0).
+
+    Parameters
+    ----------
+    p : ndarray
+        Positions ρ in the target basis, shape (..., 3).
+    omega : float or ndarray
+        The frame's rate ω, rad/s.
+
+    Returns
+    -------
+    ndarray
+        Shape (..., 3).
+    """
     out = np.zeros_like(p)
     out[..., 0] = -omega * p[..., 1]
     out[..., 1] = omega * p[..., 0]
@@ -155,7 +236,25 @@ def _omega_cross(p: np.ndarray, omega) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- from inertial states
-def _states(X, name: str) -> np.ndarray:
+def inertial_states(X, name: str) -> np.ndarray:
+    """``X`` as finite float states of shape (6,) or (n, 6).
+
+    Parameters
+    ----------
+    X : array_like
+        Inertial states [r, v].
+    name : str
+        The field the errors name.
+
+    Returns
+    -------
+    ndarray
+
+    Raises
+    ------
+    ScenarioError
+        Another shape, or a value that is not finite.
+    """
     a = np.asarray(X, dtype=float)
     if a.shape[-1:] != (6,):
         raise ScenarioError(f"{name} must have shape (6,) or (n, 6), got {a.shape}", field=name)
@@ -177,7 +276,7 @@ def _geometry(target: np.ndarray):
     rh = r / R[..., None]
     hh = h / hn[..., None]
     E = np.stack([rh, np.cross(hh, rh), -hh], axis=-2)
-    return E, R, _dot(r, v) / R, hn / (R * R)
+    return E, R, row_dot(r, v) / R, hn / (R * R)
 
 
 def frame_axes(frame: str, target) -> np.ndarray:
@@ -199,7 +298,7 @@ def frame_axes(frame: str, target) -> np.ndarray:
     name = frame.upper() if isinstance(frame, str) else frame
     if name not in AXES_FRAMES:
         raise ScenarioError(f"unknown frame {frame!r}; use one of {', '.join(AXES_FRAMES)}", field="frame")
-    X = _states(target, "target")
+    X = inertial_states(target, "target")
     E, _, _, _ = _geometry(X)
     r_, s_, w_ = E[..., 0, :], E[..., 1, :], -E[..., 2, :]
     if name == "LVLH":
@@ -215,7 +314,7 @@ def _to_basis(target: np.ndarray, chaser: np.ndarray):
     E, R, Rd, wt = _geometry(target)
     rel = chaser - target
     p = np.einsum("...ij,...j->...i", E, rel[..., 0:3])
-    w = np.einsum("...ij,...j->...i", E, rel[..., 3:6]) - _omega_cross(p, wt)
+    w = np.einsum("...ij,...j->...i", E, rel[..., 3:6]) - omega_cross(p, wt)
     return p, w, R, Rd
 
 
@@ -223,7 +322,7 @@ def _from_basis(target: np.ndarray, p: np.ndarray, w: np.ndarray) -> np.ndarray:
     E, _, _, wt = _geometry(target)
     out = np.empty(np.broadcast_shapes(target.shape, p.shape[:-1] + (6,)))
     out[..., 0:3] = target[..., 0:3] + np.einsum("...ji,...j->...i", E, p)
-    out[..., 3:6] = target[..., 3:6] + np.einsum("...ji,...j->...i", E, w + _omega_cross(p, wt))
+    out[..., 3:6] = target[..., 3:6] + np.einsum("...ji,...j->...i", E, w + omega_cross(p, wt))
     return out
 
 
@@ -243,9 +342,9 @@ def inertial_to_lvlh(target, chaser, frame: str = "curvilinear") -> np.ndarray:
         [x, y, z, ẋ, ẏ, ż]: x downrange, y = −orbit normal, z toward the body, in the states' unit.
     """
     check_relative_frame(frame, "frame")
-    T, C = _states(target, "target"), _states(chaser, "chaser")
+    T, C = inertial_states(target, "target"), inertial_states(chaser, "chaser")
     p, w, R, Rd = _to_basis(T, C)
-    return _basis_to_lvc(p, w, R, frame, Rd)
+    return basis_to_lvc(p, w, R, frame, Rd)
 
 
 def lvlh_to_inertial(target, state, frame: str = "curvilinear") -> np.ndarray:
@@ -265,9 +364,9 @@ def lvlh_to_inertial(target, state, frame: str = "curvilinear") -> np.ndarray:
         The chaser's inertial [r, v].
     """
     check_relative_frame(frame, "frame")
-    T, s = _states(target, "target"), _states(state, "state")
+    T, s = inertial_states(target, "target"), inertial_states(state, "state")
     _, R, Rd, _ = _geometry(T)
-    p, w = _lvc_to_basis(s, R, frame, Rd)
+    p, w = lvc_to_basis(s, R, frame, Rd)
     return _from_basis(T, p, w)
 
 
@@ -286,7 +385,7 @@ def inertial_to_ric(target, chaser) -> np.ndarray:
     ndarray, shape (..., 6)
         [ρ_H, ρ′_H]: radial, in-track, cross-track position and rotating-frame velocity.
     """
-    T, C = _states(target, "target"), _states(chaser, "chaser")
+    T, C = inertial_states(target, "target"), inertial_states(chaser, "chaser")
     p, w, _, _ = _to_basis(T, C)
     out = np.empty(p.shape[:-1] + (6,))
     out[..., 0:2], out[..., 2] = p[..., 0:2], -p[..., 2]
@@ -307,7 +406,7 @@ def ric_to_inertial(target, state) -> np.ndarray:
     -------
     ndarray, shape (..., 6)
     """
-    T, s = _states(target, "target"), _states(state, "state")
+    T, s = inertial_states(target, "target"), inertial_states(state, "state")
     p = np.stack([s[..., 0], s[..., 1], -s[..., 2]], axis=-1)
     w = np.stack([s[..., 3], s[..., 4], -s[..., 5]], axis=-1)
     return _from_basis(T, p, w)

@@ -1,6 +1,6 @@
 """Mapping between the relative LVC state and inertial states for a circular or elliptic target.
 
-The LVLH state's two forms (``_basis_to_lvc``, ``_lvc_to_basis``) are :mod:`rpoplan.orbits._frames`'s, the
+The LVLH state's two forms (``basis_to_lvc``, ``lvc_to_basis``) are :mod:`rpoplan.orbits._frames`'s, the
 one home of the relative frames; this module gives the truth model's target orbits and their bases.
 
 Inertial frame
@@ -92,7 +92,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ..dynamics import check_eccentricity
 from ..orbits._frames import RELATIVE_FRAMES, check_relative_frame
-from ..orbits._frames import _basis_to_lvc, _dot, _lvc_to_basis, _omega_cross, _spherical_axes
+from ..orbits._frames import basis_to_lvc, row_dot, lvc_to_basis, omega_cross, spherical_axes
 from ..dynamics._kepler import eccentric_from_mean, mean_from_true, true_from_eccentric
 from ..scenario._validate import positive
 from .._units import BODIES, MU_EARTH, R_EARTH, radius_from_mean_motion
@@ -408,26 +408,26 @@ def _relative_to_lvc(orbit, t, rel: np.ndarray, frame: str) -> np.ndarray:
     u, R, Rd, wt, _ = _geometry(orbit, t)
     E = _basis(orbit, t, u)
     p = np.einsum("...ij,...j->...i", E, rel[..., 0:3])
-    w = np.einsum("...ij,...j->...i", E, rel[..., 3:6]) - _omega_cross(p, wt)
-    return _basis_to_lvc(p, w, R, frame, Rd)
+    w = np.einsum("...ij,...j->...i", E, rel[..., 3:6]) - omega_cross(p, wt)
+    return basis_to_lvc(p, w, R, frame, Rd)
 
 
 def _lvc_to_relative(orbit, t, s: np.ndarray, frame: str) -> np.ndarray:
     """LVC → inertial relative state [ρ, ρ̇]."""
     u, R, Rd, wt, _ = _geometry(orbit, t)
-    p, w = _lvc_to_basis(s, R, frame, Rd)
+    p, w = lvc_to_basis(s, R, frame, Rd)
     E = _basis(orbit, t, u)
     out = np.empty(s.shape)
     out[..., 0:3] = np.einsum("...ji,...j->...i", E, p)
-    out[..., 3:6] = np.einsum("...ji,...j->...i", E, w + _omega_cross(p, wt))
+    out[..., 3:6] = np.einsum("...ji,...j->...i", E, w + omega_cross(p, wt))
     return out
 
 
 def _as_states(s, name: str) -> np.ndarray:
     """``s`` as finite float states of shape (6,) or (n, 6) (the orbits layer's check), else a ScenarioError."""
-    from ..orbits._frames import _states
+    from ..orbits._frames import inertial_states
 
-    return _states(s, name)
+    return inertial_states(s, name)
 
 
 def lvc_to_inertial(orbit, t, s, frame: str = "curvilinear") -> np.ndarray:
@@ -491,7 +491,7 @@ def _impulse_basis(rel_p: np.ndarray, R, frame: str) -> np.ndarray:
     b, c = rel_p[..., 1], rel_p[..., 2]
     dl = np.arctan2(b, a)
     phi = np.arctan2(c, np.hypot(a, b))
-    e_r, e_l, e_p = _spherical_axes(dl, phi)
+    e_r, e_l, e_p = spherical_axes(dl, phi)
     return np.stack([e_l, e_p, -e_r], axis=-1)
 
 
@@ -575,13 +575,13 @@ def relative_acceleration(orbit, s, frame: str = "curvilinear", t=None) -> np.nd
         out[..., 1] = R * (-2.0 * rd * phid / r - sp * cp * lamd**2) + Rdd * phi + 2.0 * Rd * phid
         out[..., 2] = Rdd - (r * phid**2 + r * cp**2 * lamd**2 - mu / r**2)
         return out
-    p, v = _lvc_to_basis(s, R, frame)
-    q = (2.0 * R * p[..., 0] + _dot(p, p)) / R**2
+    p, v = lvc_to_basis(s, R, frame)
+    q = (2.0 * R * p[..., 0] + row_dot(p, p)) / R**2
     f = np.expm1(1.5 * np.log1p(q))
     k = -mu / (R**3 * (1.0 + f))
     g = k[..., None] * p
     g[..., 0] -= k * f * R
-    a = g - 2.0 * _omega_cross(v, w) - _omega_cross(p, wd)
+    a = g - 2.0 * omega_cross(v, w) - omega_cross(p, wd)
     a[..., 0] += w**2 * p[..., 0]
     a[..., 1] += w**2 * p[..., 1]
     out[..., 0], out[..., 1], out[..., 2] = a[..., 1], a[..., 2], -a[..., 0]

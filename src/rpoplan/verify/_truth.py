@@ -34,15 +34,14 @@ from scipy.integrate import solve_ivp
 
 from .._errors import ConvergenceError, ScenarioError
 from ..dynamics._kepler import eccentric_from_mean
+from ..orbits._frames import basis_to_lvc, lvc_to_basis
 from ._forces import Perturbations, frame_of, rotation_to_inertial
 from ._frames import (
     CircularOrbit,
     KeplerOrbit,
     _basis,
-    _basis_to_lvc,
     _geometry,
     _impulse_basis,
-    _lvc_to_basis,
     _lvc_to_relative,
     _relative_to_lvc,
     check_frame,
@@ -514,7 +513,7 @@ class TruthModel:
         rhs, surface, acc, b_t = self._rhs_perturbed()
         X = self.initial_target_state(t0)
         E, R, Rd, Om = self._target_frame(X, acc, b_t)
-        p, w = _lvc_to_basis(s0, float(R), self.frame, float(Rd))
+        p, w = lvc_to_basis(s0, float(R), self.frame, float(Rd))
         rho = E.T @ p
         y = np.concatenate([X, rho, E.T @ w + np.cross(Om, rho)])
 
@@ -542,7 +541,7 @@ class TruthModel:
         rel = out[:, 6:12]
         p = np.einsum("...ij,...j->...i", E, rel[:, 0:3])
         w = np.einsum("...ij,...j->...i", E, rel[:, 3:6] - np.cross(Om, rel[:, 0:3]))
-        return _basis_to_lvc(p, w, R, self.frame, Rd)
+        return basis_to_lvc(p, w, R, self.frame, Rd)
 
     #: Step of the central differences of :meth:`acceleration`, s.
     ACCELERATION_STEP = 2.0
