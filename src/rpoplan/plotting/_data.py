@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["PlanCurves", "plan_curves", "terminal_window", "is_planar", "TruthErrors", "truth_errors",
-           "arrival_window", "shown_burns"]
+           "arrival_window", "shown_burns", "box_bounds"]
 
 #: The terminal panel never spans more than this share of the whole trajectory (else it would copy it).
 TERMINAL_MAX_SHARE = 0.3
@@ -25,6 +25,25 @@ def shown_burns(plan):
     from ..plans._text import listed_burns
 
     return listed_burns(plan)
+
+
+def box_bounds(lower, upper, span: float) -> tuple[np.ndarray, np.ndarray]:
+    """A position box's corners as drawn: an open or unbounded side at ``span``, every side within ±``span``.
+
+    Parameters
+    ----------
+    lower, upper : ndarray, shape (3,), or None
+        The box's bounds (±inf or None: no bound on that side).
+    span : float
+        Half the drawn extent.
+
+    Returns
+    -------
+    lo, hi : ndarray, shape (3,)
+    """
+    lo = np.where(np.isfinite(lower), lower, -span) if lower is not None else np.full(3, -span)
+    hi = np.where(np.isfinite(upper), upper, span) if upper is not None else np.full(3, span)
+    return np.clip(lo, -span, span), np.clip(hi, -span, span)
 
 
 @dataclass(frozen=True, eq=False)

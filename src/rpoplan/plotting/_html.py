@@ -21,7 +21,7 @@ import numpy as np
 from .._format import sig
 from .._outputs import atomic_path, check_output_path
 from ._safety import abort_drifts, zone_surface
-from ._data import plan_curves, truth_errors
+from ._data import box_bounds, plan_curves, truth_errors
 
 __all__ = ["HTML_FORMATS", "check_html_path", "viewer_figure", "write_html", "SLIDER_STEPS"]
 
@@ -105,9 +105,7 @@ def _path_traces(go, paths, span: float, u: str):
                                  color="red", opacity=0.15, name=f"keep-out boundary {p.label}", showlegend=True,
                                  hovertemplate=f"{html.escape(p.label)}: n·r ≥ {sig(p.offset)} {u}<extra></extra>"))
         elif p.kind == "box":
-            lo = np.where(np.isfinite(p.lower), p.lower, -span) if p.lower is not None else np.full(3, -span)
-            hi = np.where(np.isfinite(p.upper), p.upper, span) if p.upper is not None else np.full(3, span)
-            lo, hi = np.clip(lo, -span, span), np.clip(hi, -span, span)
+            lo, hi = box_bounds(p.lower, p.upper, span)
             xs, ys, zs = [], [], []
             for e in _box_edges(lo, hi):
                 xs += [e[0][0], e[1][0], None]

@@ -9,7 +9,7 @@ import numpy as np
 from ._common import (anomaly_axis, check_figure_path, finish, place_labels, pyplot, target_figure, tidy_axis,
                       time_axis_label)
 from ._safety import draw_safety_plane, draw_safety_range
-from ._data import is_planar, plan_curves, terminal_window
+from ._data import box_bounds, is_planar, plan_curves, terminal_window
 
 __all__ = ["plot_plan", "plot_primer", "draw_orbital_plane", "draw_time_history", "draw_dv_bars", "draw_paths"]
 
@@ -304,9 +304,7 @@ def draw_paths(ax, paths, legend: bool) -> None:
             s_ = np.array([-span, span])
             ax.plot(x0 - nz * s_, z0 + nx * s_, color=color, ls=ls, lw=1.0, label=lab)
         elif p.kind == "box":
-            lo = np.where(np.isfinite(p.lower), p.lower, -span) if p.lower is not None else np.full(3, -span)
-            hi = np.where(np.isfinite(p.upper), p.upper, span) if p.upper is not None else np.full(3, span)
-            lo, hi = np.clip(lo, -span, span), np.clip(hi, -span, span)
+            lo, hi = box_bounds(p.lower, p.upper, span)
             ax.plot([lo[0], hi[0], hi[0], lo[0], lo[0]], [lo[2], lo[2], hi[2], hi[2], lo[2]], color=color, ls=ls,
                     lw=1.0, label=lab)
         else:
