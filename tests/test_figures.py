@@ -143,7 +143,7 @@ def test_sweep_figure_is_readable_and_legends_read_well():
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels[0] == "2 000 samples"
     assert any(t.startswith("95th percentile") and t.endswith(f"{res.length_unit}/s") for t in labels)
-    assert plotting._sweep.count_text(100_000_000) == "100 million"
+    assert plotting._sweep.readable_count(100_000_000) == "100 million"
     plotting._common.pyplot().close(fig)
 
 

@@ -248,7 +248,7 @@ def plot_dv_densities(res, sweep_result, path=None, *, bins: int = 60, fig=None)
     fig : matplotlib.figure.Figure
         One panel per burn.
     """
-    from ._sweep import count_text
+    from ._sweep import readable_count
 
     if path is not None:
         check_figure_path(path)
@@ -265,7 +265,7 @@ def plot_dv_densities(res, sweep_result, path=None, *, bins: int = 60, fig=None)
         width = np.diff(edges)
         total = counts.sum()
         dens = counts / (total * np.where(width > 0, width, 1.0)) if total else counts
-        ax.stairs(dens, edges, fill=True, alpha=0.5, label=f"Monte Carlo, {count_text(sweep_result.n_ok)} samples")
+        ax.stairs(dens, edges, fill=True, alpha=0.5, label=f"Monte Carlo, {readable_count(sweep_result.n_ok)} samples")
         r, pdf = dv_density_curves(res, kb, float(edges[0]), float(edges[-1]))
         ax.plot(r, pdf, color="k", lw=1.3, label="LinCov density")
         ax.set_xlabel(f"‖Δv‖ of {name} [{unit}]")

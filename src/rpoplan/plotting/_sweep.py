@@ -7,11 +7,22 @@ import math
 
 from ._common import check_figure_path, finish, target_figure, tidy_axis
 
-__all__ = ["plot_sweep", "count_text"]
+__all__ = ["plot_sweep", "readable_count"]
 
 
-def count_text(n: int) -> str:
-    """A sample count people read at a glance: 2 000, 1.5 million, 100 million."""
+def readable_count(n: int) -> str:
+    """A sample count for a figure, read at a glance: thousands spaced (2 000), millions in words (1.5 million).
+
+    Not :func:`rpoplan.scenario._dispersion.count_text`, whose exact digits suit an error message.
+
+    Parameters
+    ----------
+    n : int
+
+    Returns
+    -------
+    str
+    """
     if n >= 10**6:
         m = n / 10**6
         return f"{m:.3g} million"
@@ -50,7 +61,7 @@ def plot_sweep(result, path=None, *, bins: int = 60, show_percentiles: bool = Tr
     unit = f"{result.length_unit}/s"
     for ax, name in zip(axes.flat, names):
         edges, counts = result.histogram_of(name, bins)
-        ax.stairs(counts, edges, fill=True, alpha=0.6, label=f"{count_text(result.n_ok)} samples")
+        ax.stairs(counts, edges, fill=True, alpha=0.6, label=f"{readable_count(result.n_ok)} samples")
         st = result.stats[name]
         if show_percentiles and st.count:
             ax.axvline(st.mean, color="k", lw=1.2, label=f"mean {st.mean:.4g} {unit}")
@@ -67,9 +78,9 @@ def plot_sweep(result, path=None, *, bins: int = 60, show_percentiles: bool = Tr
         _approach_panel(list(axes.flat)[len(names)], ca, bins, show_percentiles, result.n_ok)
     for ax in list(axes.flat)[panels:]:
         ax.set_visible(False)
-    title = f"{result.scenario_name} — {result.method}, {count_text(result.n_done)} samples, seed {result.seed}"
+    title = f"{result.scenario_name} — {result.method}, {readable_count(result.n_done)} samples, seed {result.seed}"
     if result.interrupted:
-        title += f" (interrupted: {count_text(result.n_done)} of {count_text(result.n_requested)})"
+        title += f" (interrupted: {readable_count(result.n_done)} of {readable_count(result.n_requested)})"
     fig.suptitle(title, fontsize=9)
     return finish(fig, path, owned)
 
@@ -78,7 +89,7 @@ def _approach_panel(ax, ca, bins: int, show_percentiles: bool, n_ok: int) -> Non
     """The histogram of the samples' closest approach, with its minimum, 1st percentile and median."""
     u = ca.length_unit
     edges, counts = ca.histogram(bins)
-    ax.stairs(counts, edges, fill=True, alpha=0.6, color="tab:purple", label=f"{count_text(ca.count)} samples")
+    ax.stairs(counts, edges, fill=True, alpha=0.6, color="tab:purple", label=f"{readable_count(ca.count)} samples")
     if show_percentiles and ca.count:
         ax.axvline(ca.min, color="tab:red", lw=1.4, label=f"closest {ca.min:.4g} {u} (sample #{ca.sample})")
         ax.axvline(ca.p1, color="tab:orange", ls="--", lw=1.0, label=f"1st percentile {ca.p1:.4g} {u}")
