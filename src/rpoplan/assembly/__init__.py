@@ -11,12 +11,14 @@ from ._conditioning import (
     WARN_CONDITION,
     Controllability,
     IllConditionedWarning,
+    condition_from_singular_values,
     controllability,
     length_scale,
     nondimensional_B,
     physical_condition,
     rate_power,
     require_controllable,
+    singular_cut,
 )
 from ._system import LinearSystem, assemble, burn_influence, influence
 from .._lazy import lazy_getattr
@@ -29,5 +31,5 @@ __all__ = [
     "Controllability", "IllConditionedWarning", "LinearSystem", "MAX_CONDITION", "WARN_CONDITION", "assemble", "burn_influence",
     "controllability", "influence", "length_scale", "nondimensional_B", "physical_condition", "position_maps", "state_maps",
     "rate_power",
-    "require_controllable", "row_scaling",
+    "require_controllable", "row_scaling", "condition_from_singular_values", "singular_cut",
 ]

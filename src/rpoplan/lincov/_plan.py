@@ -50,7 +50,7 @@ import numpy as np
 
 from ..assembly import (MAX_CONDITION, WARN_CONDITION, IllConditionedWarning, burn_influence, controllability,
                         nondimensional_B, rate_power)
-from ..assembly._conditioning import condition_from_singular_values, singular_cut
+from ..assembly import condition_from_singular_values, singular_cut
 from ..exact import precompute_gains, solve_exact
 from ..scenario._error_models import GatesSpec, check_guidance
 

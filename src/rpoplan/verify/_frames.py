@@ -92,7 +92,7 @@ import numpy as np
 from .._errors import ScenarioError
 from ..dynamics import check_eccentricity
 from ..orbits._frames import RELATIVE_FRAMES, check_relative_frame
-from ..orbits._frames import basis_to_lvc, row_dot, lvc_to_basis, omega_cross, spherical_axes
+from ..orbits._frames import basis_to_lvc, inertial_states, lvc_to_basis, omega_cross, row_dot, spherical_axes
 from ..dynamics._kepler import eccentric_from_mean, mean_from_true, true_from_eccentric
 from .._validate import number, positive
 from .._units import BODIES, MU_EARTH, R_EARTH, radius_from_mean_motion
@@ -418,13 +418,6 @@ def _lvc_to_relative(orbit, t, s: np.ndarray, frame: str) -> np.ndarray:
     return out
 
 
-def _as_states(s, name: str) -> np.ndarray:
-    """``s`` as finite float states of shape (6,) or (n, 6) (the orbits layer's check), else a ScenarioError."""
-    from ..orbits._frames import inertial_states
-
-    return inertial_states(s, name)
-
-
 def lvc_to_inertial(orbit, t, s, frame: str = "curvilinear") -> np.ndarray:
     """Inertial chaser state [r_c, v_c] (m, m/s) from a relative LVC state.
 
@@ -442,7 +435,7 @@ def lvc_to_inertial(orbit, t, s, frame: str = "curvilinear") -> np.ndarray:
     ndarray, same shape as ``s``
     """
     check_frame(frame)
-    s = _as_states(s, "state")
+    s = inertial_states(s, "state")
     rel = _lvc_to_relative(orbit, t, s, frame)
     return target_state(orbit, t) + rel
 
@@ -470,7 +463,7 @@ def inertial_to_lvc(orbit, t, X, frame: str = "curvilinear") -> np.ndarray:
         Unknown frame, or a state of the wrong shape or not finite.
     """
     check_frame(frame)
-    X = _as_states(X, "inertial state")
+    X = inertial_states(X, "inertial state")
     return _relative_to_lvc(orbit, t, X - target_state(orbit, t), frame)
 
 
@@ -549,7 +542,7 @@ def relative_acceleration(orbit, s, frame: str = "curvilinear", t=None) -> np.nd
     ndarray, shape (3,) or (n, 3), m/s²
     """
     check_frame(frame)
-    s = _as_states(s, "state")
+    s = inertial_states(s, "state")
     if t is None:
         if not isinstance(orbit, CircularOrbit):
             raise ScenarioError("the epoch t is needed for an elliptic target orbit", field="t")
