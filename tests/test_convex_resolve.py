@@ -7,6 +7,7 @@ independent evaluation of the dual certificate from the assembled B.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -324,3 +325,40 @@ def test_resolve_of_any_dispersed_state_is_the_full_optimum(z):
     _assert_constraints_met(plan)
     if info["strategy"] == "active-set":
         assert _certificate(plan) <= 1 + CERT_TOL and info["gap_bound"] <= 1e-7
+
+
+def test_a_convex_plan_pickles_with_its_results_and_without_its_compiled_model():
+    # The compiled model holds Clarabel's native solver, which does not pickle: a pickled plan keeps every
+    # result (components, objective, constraint residuals, the resolve record) and drops only the model.
+    import pickle
+
+    sc = rpoplan.load_scenario(PROBLEMS / "dannemiller-overactuated.toml")
+    model = build_model(sc, "min-fuel")
+    model.solve()
+    plan = model.resolve(s0=np.asarray(sc.s0) * 1.01, strategy="active-set")
+    back = pickle.loads(pickle.dumps(plan))
+    assert back.info.model is None and plan.info.model is model
+    np.testing.assert_array_equal(back.components, plan.components)
+    assert back.objective == plan.objective and back.info["resolve"] == plan.info["resolve"]
+    assert [c.residual for c in back.constraints] == [c.residual for c in plan.constraints]
+
+
+def test_a_re_solve_that_leaves_the_linear_model_is_refused_not_returned():
+    # solve_convex samples the trajectory for the linear model's validity; a re-solve (and ConvexModel.solve)
+    # checks the states it already holds, s0 and the constraint epochs: a new s0 of 8e6 ft radial (the
+    # target's radius is 2.2e7 ft) is an error, as the fresh solve of the same s0 is.
+    sc = rpoplan.load_scenario(PROBLEMS / "dannemiller-overactuated.toml")
+    model = build_model(sc, "min-fuel")
+    model.solve()
+    far = np.asarray(sc.s0, dtype=float).copy()
+    far[2] = 8e6
+    from rpoplan.convex import AccuracyWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", AccuracyWarning)  # the back-end's accuracy at this scale is another matter
+        with pytest.raises(rpoplan.PlanCheckError, match="linear"):
+            solve_convex(sc.with_initial_state(far), "min-fuel")
+        for strategy in ("active-set", "full"):
+            with pytest.raises(rpoplan.PlanCheckError, match="linear"):
+                model.resolve(s0=far, strategy=strategy)
+    assert model.resolve(s0=sc.s0).objective > 0  # the model still re-solves afterwards

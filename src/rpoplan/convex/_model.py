@@ -19,7 +19,7 @@ from .._errors import SolverError
 from ..assembly import LinearSystem
 from ..assembly import position_maps
 from ..backends import STATUS_MESSAGES, resolve_cvxpy_solver
-from ..plans import InequalityError, Plan, active_mask, check_burn_limits, check_paths, make_plan
+from ..plans import InequalityError, Plan, active_mask, check_burn_limits, check_paths, check_epoch_linearity, make_plan
 from ..scenario import GridSpec, PathConstraint
 from . import _resolve
 from ._diagnose import diagnose_infeasible, run
@@ -424,6 +424,7 @@ class ConvexModel:
         if reduced is None:
             objective = float(self.problem.objective.value)
             plan = make_plan(system, dv, self.method, objective=objective, solver=name, status=status, info=info)
+            check_epoch_linearity(plan)  # solve_convex also samples the trajectory
             if self.families:  # caps and bounds: checked on the plan itself, in scenario units (paths: in solve)
                 plan.info["inequality_violation"] = check_burn_limits(plan, solver=name, status=status)
             return plan
@@ -431,8 +432,11 @@ class ConvexModel:
         # walk all m columns); equal to problem.objective.value at this y.
         objective = float(mags.sum()) if CONVEX_METHODS[self.method] == "l2" else float(np.abs(dv).sum())
         info["resolve"] = dict(reduced.info)
-        return make_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
+        plan = make_plan(system, dv, self.method, zero_burns=self._active_set.zero_burns(system.scenario),
                          vectors=vecs, objective=objective, solver=name, status=status, info=info)
+        # A re-solve's own checked states must stay where the linear model holds (a new s0 can leave it).
+        check_epoch_linearity(plan)
+        return plan
 
     def primer(self, lam, dv, *, tol: float = 1e-4, samples: int = 2001) -> PrimerHistory:
         """Primer vector and Lawden check for a solution (:func:`._primer.model_primer`, cached per model).

@@ -15,6 +15,8 @@ from ._check import (
     PlanCheckError,
     check_plan,
     check_states,
+    check_epoch_linearity,
+    judge_linearity,
     linearity,
     relative_residuals,
 )
@@ -39,7 +41,7 @@ __getattr__ = lazy_getattr(__name__, _LAZY)
 __all__ = [
     "ACTIVE_SHARE", "active_mask", "BurnResult", "ConstraintResult", "INEQUALITY_TOL", "InequalityError", "LINEAR_LIMIT", "LINEAR_WARN",
     "LinearityWarning", "PATH_TOL", "PathCheck", "Plan", "PlanCheckError", "RESIDUAL_TOL", "Trajectory",
-    "burn_limit_rows", "burn_violations", "check_burn_limits", "check_path", "check_paths", "check_plan", "check_states", "linearity",
+    "burn_limit_rows", "burn_violations", "check_burn_limits", "check_path", "check_paths", "check_plan", "check_states", "check_epoch_linearity", "judge_linearity", "linearity",
     "make_plan", "ArcApproach", "ClosestApproach", "closest_approach", "arc_approach", "coast_arcs", "coast_bounds", "coast_function", "coast_samples", "bisect_bound", "path_epochs", "PlanInfo", "relative_residuals",
     "CoastGrid", "batch_approach", "coast_grid", "horizon_end", "schedule_arcs", "span_epochs",
 ]

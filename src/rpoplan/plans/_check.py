@@ -34,6 +34,8 @@ from ..dynamics import DOWNRANGE_LIMIT, LINEAR_LIMIT, LINEAR_WARN
 from ..scenario import horizon_end
 
 __all__ = [
+    "judge_linearity",
+    "check_epoch_linearity",
     "LINEAR_LIMIT",
     "LINEAR_WARN",
     "DOWNRANGE_LIMIT",
@@ -130,12 +132,15 @@ def linearity(plan, times=None) -> dict:
         (where), ``downrange`` (max|x|/(πR)), ``radius`` (the smallest R, in the
         scenario's length unit).
     """
-    sc = plan.scenario
     tr = plan.trajectory(times=_sample_times(plan) if times is None else times)
-    S = tr.states
+    return _linearity_of(plan.scenario, tr.times, tr.states)
+
+
+def _linearity_of(sc, times: np.ndarray, S: np.ndarray) -> dict:
+    """:func:`linearity` of the states ``S`` at ``times`` (any set of the plan's states)."""
     # The target's radius and orbital speed at each sample (constant for a circular target).
-    R = np.asarray(sc.model.radius(tr.times), dtype=float) / LENGTH_UNITS[sc.length_unit]
-    V = np.asarray(sc.model.rate(tr.times), dtype=float) * R
+    R = np.asarray(sc.model.radius(times), dtype=float) / LENGTH_UNITS[sc.length_unit]
+    V = np.asarray(sc.model.rate(times), dtype=float) * R
     m = {
         "radial position |z|/R": np.abs(S[:, 2]) / R,
         "out-of-plane position |y|/R": np.abs(S[:, 1]) / R,
@@ -144,8 +149,84 @@ def linearity(plan, times=None) -> dict:
     worst = max(m, key=lambda k: float(np.nanmax(m[k])) if np.isfinite(m[k]).any() else math.inf)
     k = int(np.nanargmax(m[worst])) if np.isfinite(m[worst]).any() else 0
     ratio = float(np.max(m[worst])) if np.isfinite(m[worst]).all() else math.inf
-    return {"ratio": ratio, "quantity": worst, "time": float(tr.times[k]),
+    return {"ratio": ratio, "quantity": worst, "time": float(np.asarray(times)[k]),
             "downrange": float(np.max(np.abs(S[:, 0]) / (math.pi * R))), "radius": float(np.min(R))}
+
+
+def judge_linearity(plan, lin: dict, *, warn: bool = True) -> None:
+    """Raise :class:`PlanCheckError` when ``lin`` (:func:`linearity`) leaves the linear model's region; warn near it.
+
+    Parameters
+    ----------
+    plan : Plan
+    lin : dict
+        What :func:`linearity` measured (or the same measure over fewer states, a lower bound of it).
+    warn : bool
+        Warn (:class:`LinearityWarning`) above ``LINEAR_WARN``; errors are raised either way.
+
+    Raises
+    ------
+    PlanCheckError
+        A downrange arc beyond ``DOWNRANGE_LIMIT`` of half an orbit, or a ratio beyond ``LINEAR_LIMIT``.
+    """
+    sc = plan.scenario
+    u = sc.length_unit
+    cond = plan.info.get("condition_number")
+    hint = (f" (physical condition number {cond:.3g}: near-singular burn timing)"
+            if cond is not None and cond > WARN_CONDITION else "")
+    if lin["downrange"] > DOWNRANGE_LIMIT:
+        raise PlanCheckError(
+            f"the plan reaches a downrange arc of {lin['downrange'] * math.pi * lin['radius']:.4g} {u},"
+            f" {lin['downrange']:.3g} of half an orbit{hint}: the relative frame wraps round the body there"
+            " and the linear answer is not a usable plan; check the burn times and the units, or plan the"
+            " phasing in smaller pieces")
+    if lin["ratio"] > LINEAR_LIMIT:
+        raise PlanCheckError(
+            f"the plan leaves the region where the linear relative-motion model holds: its"
+            f" {lin['quantity']} reaches {lin['ratio']:.3g} at t = {lin['time']:.6g} s (limit {LINEAR_LIMIT:g},"
+            f" R = {lin['radius']:.6g} {u}){hint}; the linear answer is not a usable plan — check the burn"
+            " times (whole numbers of half revolutions, near-coincident burns), the units, or shorten the"
+            " separations")
+    if warn and lin["ratio"] > LINEAR_WARN:
+        warnings.warn(
+            f"the plan's {lin['quantity']} reaches {lin['ratio']:.3g} at t = {lin['time']:.6g} s (above"
+            f" {LINEAR_WARN:g}): the linear model loses accuracy there; check it with rpoplan verify",
+            LinearityWarning, stacklevel=4)
+
+
+def check_epoch_linearity(plan) -> None:
+    """:func:`judge_linearity` on the states the plan already holds, s0 and the constraint epochs (no propagation).
+
+    A lower bound of the sampled measure, cheap enough for every re-solve of a sweep: a plan whose own
+    checked states leave the linear model's region is refused even where the full sampling is not run.
+    Within the limits it costs a few array operations (the scales of the epochs are kept per constraint
+    tuple); beyond them the full :func:`linearity` dictionary is formed for the message.
+
+    Parameters
+    ----------
+    plan : Plan
+
+    Raises
+    ------
+    PlanCheckError
+        As :func:`judge_linearity` (no warning is given: that is the sampled check's).
+    """
+    sc = plan.scenario
+    times, W, inv_v2 = _epoch_scales(sc.constraints, sc.model, sc.t0, sc.length_unit)
+    S = np.vstack([np.asarray(sc.s0, dtype=float)[None, :], plan.constraint_states])  # finite (check_states)
+    v = S[:, 3:]
+    if (np.abs(S[:, :3]) * W).max() > 1.0 or (np.einsum("ij,ij->i", v, v) * inv_v2).max() > LINEAR_LIMIT ** 2:
+        judge_linearity(plan, _linearity_of(sc, times, S), warn=False)
+
+
+@remember_last
+def _epoch_scales(constraints: tuple, model, t0: float, length_unit: str):
+    """t0 and the constraint epochs, the position scales 1/(limit · (πR, R, R)) and 1/(ωR)² there."""
+    times = np.array([t0] + [c.time for c in constraints], dtype=float)
+    R = np.asarray(model.radius(times), dtype=float) / LENGTH_UNITS[length_unit] * np.ones(times.size)
+    V = np.asarray(model.rate(times), dtype=float) * R
+    W = 1.0 / np.column_stack([DOWNRANGE_LIMIT * math.pi * R, LINEAR_LIMIT * R, LINEAR_LIMIT * R])
+    return times, W, 1.0 / (V * V)
 
 
 @remember_last
@@ -220,27 +301,6 @@ def check_plan(plan, *, residual_tol: float | None = RESIDUAL_TOL, check_lineari
     if check_linearity:
         lin = linearity(plan)
         out["linearity"] = lin
-        u = sc.length_unit
-        cond = plan.info.get("condition_number")
-        hint = (f" (physical condition number {cond:.3g}: near-singular burn timing)"
-                if cond is not None and cond > WARN_CONDITION else "")
-        if lin["downrange"] > DOWNRANGE_LIMIT:
-            raise PlanCheckError(
-                f"the plan reaches a downrange arc of {lin['downrange'] * math.pi * lin['radius']:.4g} {u},"
-                f" {lin['downrange']:.3g} of half an orbit{hint}: the relative frame wraps round the body there"
-                " and the linear answer is not a usable plan; check the burn times and the units, or plan the"
-                " phasing in smaller pieces")
-        if lin["ratio"] > LINEAR_LIMIT:
-            raise PlanCheckError(
-                f"the plan leaves the region where the linear relative-motion model holds: its"
-                f" {lin['quantity']} reaches {lin['ratio']:.3g} at t = {lin['time']:.6g} s (limit {LINEAR_LIMIT:g},"
-                f" R = {lin['radius']:.6g} {u}){hint}; the linear answer is not a usable plan — check the burn"
-                " times (whole numbers of half revolutions, near-coincident burns), the units, or shorten the"
-                " separations")
-        if lin["ratio"] > LINEAR_WARN:
-            warnings.warn(
-                f"the plan's {lin['quantity']} reaches {lin['ratio']:.3g} at t = {lin['time']:.6g} s (above"
-                f" {LINEAR_WARN:g}): the linear model loses accuracy there; check it with rpoplan verify",
-                LinearityWarning, stacklevel=3)
+        judge_linearity(plan, lin)
     return out
 

@@ -109,7 +109,7 @@ class PlanInfo(MutableMapping):
     n_components : int
         Columns of the (grid-expanded) system.
     model : rpoplan.convex.ConvexModel
-        The compiled problem, for re-solves and extensions.
+        The compiled problem, for re-solves and extensions (not pickled: a pickled plan has None).
     active_burns : tuple of str
         Burns that fire (:data:`ACTIVE_SHARE`).
     n_active : int
@@ -203,8 +203,12 @@ class PlanInfo(MutableMapping):
         out.__dict__.update(state)
         return out
 
-    def __getstate__(self):  # a Deferred holds a callable: send the value
-        return resolve_lazy(self, _LAZY)
+    def __getstate__(self):
+        # A Deferred holds a callable: send the value.  The compiled model holds the back-end's native solver
+        # objects, which do not pickle: a pickled plan carries its results, not the model (rebuild it with
+        # rpoplan.convex.build_model to re-solve).
+        state = resolve_lazy(self, _LAZY)
+        return state if state.get("model") is None else {**state, "model": None}
 
     # ------------------------------------------------------------------ mapping view
     def __getitem__(self, key: str):
